@@ -1,0 +1,55 @@
+//! LuGreBallScrew variables: the public contract of `shared/INTERFACE.md`, declared once.
+//! `build.rs` includes this file to render modelDescription.xml.
+
+use crate::variables::ModelInfo;
+
+crate::declare_variables! {
+    u: Real, Input, Continuous => .unit("N.m").start(0.0)
+        .description("Motor torque on the screw shaft");
+    T_load: Real, Input, Continuous => .unit("N.m").start(0.0)
+        .description("External torque, adds to u");
+    q: Real, Output, Continuous => .unit("rad").initial_depends_on(&["q0"])
+        .description("Shaft position");
+    qdot: Real, Output, Continuous => .unit("rad/s").initial_depends_on(&["qdot0"])
+        .description("Shaft velocity");
+    z: Real, Output, Continuous => .unit("rad").initial_depends_on(&["z0"])
+        .description("LuGre bristle deflection, the hidden friction state (eq. 2)");
+    T_f: Real, Output, Continuous => .unit("N.m")
+        .initial_depends_on(&["sigma0", "sigma1", "T_c", "T_s", "qdot_s", "stribeck_exponent", "qdot0", "z0"])
+        .description("LuGre friction torque sigma0*z + sigma1*zdot (eq. 5; viscous part excluded)");
+    q_meas: Real, Output, Continuous => .unit("rad").initial_depends_on(&["q0", "encoder_counts"])
+        .description("Encoder reading: q quantised to 2*pi/encoder_counts; equals q when encoder_counts = 0");
+    J: Real, Parameter, Fixed => .unit("kg.m2").start(0.246)
+        .description("Inertia of the shaft (> 0)");
+    sigma0: Real, Parameter, Fixed => .unit("N.m/rad").start(86.4)
+        .description("Bristle stiffness (> 0)");
+    sigma1: Real, Parameter, Fixed => .unit("N.m.s/rad").start(4.7)
+        .description("Bristle damping (>= 0)");
+    sigma2: Real, Parameter, Fixed => .unit("N.m.s/rad").start(0.05)
+        .description("Viscous friction (>= 0; not in the paper's Table 1)");
+    T_c: Real, Parameter, Fixed => .unit("N.m").start(0.088)
+        .description("Coulomb friction (0 < T_c <= T_s)");
+    T_s: Real, Parameter, Fixed => .unit("N.m").start(0.11)
+        .description("Stiction level (>= T_c)");
+    qdot_s: Real, Parameter, Fixed => .unit("rad/s").start(0.056)
+        .description("Stribeck velocity (> 0)");
+    stribeck_exponent: Real, Parameter, Fixed => .unit("1").start(2.0)
+        .description("Exponent i of eq. 4 (> 0)");
+    q0: Real, Parameter, Fixed => .unit("rad").start(0.0)
+        .description("Initial position");
+    qdot0: Real, Parameter, Fixed => .unit("rad/s").start(0.0)
+        .description("Initial velocity");
+    z0: Real, Parameter, Fixed => .unit("rad").start(0.0)
+        .description("Initial bristle deflection");
+    encoder_counts: Integer, Parameter, Fixed => .start(0.0)
+        .description("Encoder counts per revolution, 0 = ideal sensor (>= 0)");
+    integrator_tolerance: Real, Parameter, Fixed => .unit("1").start(1e-10)
+        .description("Local error tolerance of the adaptive Dormand-Prince 5(4) integrator, relative to the state scale (0 < tol <= 1e-3); not in the contract v1");
+}
+
+pub const INFO: ModelInfo = ModelInfo {
+    model_identifier: "LuGreBallScrew",
+    model_name: "LuGreBallScrew",
+    description: "Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)",
+    variables: VARIABLES,
+};

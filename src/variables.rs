@@ -1,0 +1,170 @@
+//! The one declaration of an FMU's variables.
+//!
+//! Each model declares its variables once with [`declare_variables!`]. The
+//! declaration yields an enum `Var` (the value reference of each variable is its
+//! position) and a table `VARIABLES`. `build.rs` renders modelDescription.xml
+//! from that table; the FMI glue serves get/set from it. This file is also
+//! `include!`d by `build.rs`, so it uses nothing but `core`.
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// One scalar variable. Value reference = index in the model's table.
+#[derive(Clone, Copy, Debug)]
+pub struct Variable {
+    pub name: &'static str,
+    pub value_reference: u32,
+    pub var_type: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub unit: Option<&'static str>,
+    /// Start value (Integer variables hold an exactly representable integer).
+    pub start: Option<f64>,
+    pub description: &'static str,
+    /// Names of the inputs an output depends on at the same instant (direct feedthrough).
+    pub depends_on: &'static [&'static str],
+    /// Names of the parameters/inputs an output depends on during initialisation.
+    pub initial_depends_on: &'static [&'static str],
+    /// Inclusive bounds declared in the XML (`min`/`max`); checked by the model too.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+impl Variable {
+    pub const fn new(
+        name: &'static str,
+        value_reference: u32,
+        var_type: VarType,
+        causality: Causality,
+        variability: Variability,
+    ) -> Self {
+        Variable {
+            name,
+            value_reference,
+            var_type,
+            causality,
+            variability,
+            unit: None,
+            start: None,
+            description: "",
+            depends_on: &[],
+            initial_depends_on: &[],
+            min: None,
+            max: None,
+        }
+    }
+    pub const fn unit(mut self, unit: &'static str) -> Self {
+        self.unit = Some(unit);
+        self
+    }
+    pub const fn start(mut self, start: f64) -> Self {
+        self.start = Some(start);
+        self
+    }
+    pub const fn description(mut self, description: &'static str) -> Self {
+        self.description = description;
+        self
+    }
+    pub const fn depends_on(mut self, names: &'static [&'static str]) -> Self {
+        self.depends_on = names;
+        self
+    }
+    pub const fn initial_depends_on(mut self, names: &'static [&'static str]) -> Self {
+        self.initial_depends_on = names;
+        self
+    }
+    pub const fn min(mut self, min: f64) -> Self {
+        self.min = Some(min);
+        self
+    }
+    pub const fn max(mut self, max: f64) -> Self {
+        self.max = Some(max);
+        self
+    }
+    /// Writable by fmi2Set* before initialisation is finished (FMI 2.0 table 4.2.4).
+    pub const fn settable_before_init(&self) -> bool {
+        matches!(self.causality, Causality::Parameter | Causality::Input)
+    }
+    /// Writable by fmi2Set* after initialisation (inputs and tunable parameters only).
+    pub const fn settable_after_init(&self) -> bool {
+        matches!(self.causality, Causality::Input)
+            || matches!(self.variability, Variability::Tunable)
+    }
+}
+
+/// Everything modelDescription.xml says about one FMU.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelInfo {
+    pub model_identifier: &'static str,
+    pub model_name: &'static str,
+    pub description: &'static str,
+    pub variables: &'static [Variable],
+}
+
+/// SI decomposition of the units our variables use, for `<UnitDefinitions>`.
+/// Order of exponents: kg, m, s, rad.
+pub const UNITS: &[(&str, [i32; 4])] = &[
+    ("1", [0, 0, 0, 0]),
+    ("s", [0, 0, 1, 0]),
+    ("1/s", [0, 0, -1, 0]),
+    ("1/s2", [0, 0, -2, 0]),
+    ("rad", [0, 0, 0, 1]),
+    ("rad/s", [0, 0, -1, 1]),
+    ("rad/s2", [0, 0, -2, 1]),
+    ("N.m", [1, 2, -2, 0]),
+    ("N.m/rad", [1, 2, -2, -1]),
+    ("N.m.s/rad", [1, 2, -1, -1]),
+    ("kg.m2", [1, 2, 0, 0]),
+];
+
+/// Declares a model's variables once: `Var` (value references) and `VARIABLES`.
+///
+/// ```ignore
+/// declare_variables! {
+///     u: Real, Input, Continuous => .unit("N.m").start(0.0).description("motor torque");
+/// }
+/// ```
+#[macro_export]
+macro_rules! declare_variables {
+    ($( $name:ident : $ty:ident, $causality:ident, $variability:ident => $( .$key:ident ( $($arg:expr),* ) )* ; )*) => {
+        /// Value references: the position of each variable in `VARIABLES`.
+        #[allow(non_camel_case_types, dead_code)]
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[repr(u32)]
+        pub enum Var { $( $name ),* }
+
+        #[allow(dead_code)]
+        impl Var {
+            /// Index of this variable in the values array and in `VARIABLES`.
+            pub const fn index(self) -> usize { self as usize }
+        }
+
+        pub const VARIABLES: &[$crate::variables::Variable] = &[ $(
+            $crate::variables::Variable::new(
+                stringify!($name),
+                Var::$name as u32,
+                $crate::variables::VarType::$ty,
+                $crate::variables::Causality::$causality,
+                $crate::variables::Variability::$variability,
+            ) $( .$key( $($arg),* ) )*
+        ),* ];
+    };
+}
