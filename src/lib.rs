@@ -13,3 +13,8 @@ pub mod lugre;
 pub mod plant;
 
 pub mod control;
+
+pub mod model;
+pub mod models;
+
+pub mod fmi2;

@@ -48,3 +48,23 @@ impl BallScrew {
         self.friction.friction_torque(state.velocity, state.bristle_deflection)
     }
 }
+
+/// The shaft under a torque held over an integration call: the ODE the integrator advances.
+pub struct DrivenShaft<'a> {
+    pub plant: &'a BallScrew,
+    pub applied_torque: f64,
+}
+
+impl crate::integrator::OdeSystem<3> for DrivenShaft<'_> {
+    #[inline]
+    fn derivative(&self, x: &[f64; 3]) -> [f64; 3] {
+        self.plant.derivative(x, self.applied_torque)
+    }
+}
+
+impl BallScrew {
+    /// Absolute scales of [q, qdot, z] for the integrator's error norm (TEMPORARY).
+    pub fn state_scale(&self) -> [f64; 3] {
+        [1.0, 1.0, self.friction.stiction / self.friction.stiffness]
+    }
+}

@@ -1,0 +1,141 @@
+//! The exported symbols of one FMU binary.
+
+/// Defines the 25 common and 9 Co-Simulation functions of FMI 2.0 for `$model`.
+/// Use once, in the FMU's cdylib crate: `frictionfmu::export_fmi2!(MyModel);`
+#[macro_export]
+macro_rules! export_fmi2 {
+    ($model:ty) => {
+        mod fmi2_exports {
+            #![allow(non_snake_case, clippy::missing_safety_doc)]
+            use super::*;
+            use std::ffi::{c_char, c_int};
+            use $crate::fmi2::functions as f;
+            use $crate::fmi2::state;
+            use $crate::fmi2::types::*;
+            type M = $model;
+
+            #[no_mangle]
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char { f::get_types_platform() }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetVersion() -> *const c_char { f::get_version() }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetDebugLogging(c: Fmi2Component, on: Fmi2Boolean, n: usize, categories: *const Fmi2String) -> Fmi2Status {
+                f::set_debug_logging::<M>(c, on, n, categories)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2Instantiate(name: Fmi2String, kind: c_int, guid: Fmi2String, resources: Fmi2String,
+                functions: *const Fmi2CallbackFunctions, visible: Fmi2Boolean, logging_on: Fmi2Boolean) -> Fmi2Component {
+                f::instantiate::<M>(name, kind, guid, resources, functions, visible, logging_on)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) { f::free_instance::<M>(c) }
+            #[no_mangle]
+            pub extern "C" fn fmi2SetupExperiment(c: Fmi2Component, tol_defined: Fmi2Boolean, tol: f64, start: f64, stop_defined: Fmi2Boolean, stop: f64) -> Fmi2Status {
+                f::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status { f::enter_initialization_mode::<M>(c) }
+            #[no_mangle]
+            pub extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status { f::exit_initialization_mode::<M>(c) }
+            #[no_mangle]
+            pub extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status { f::terminate::<M>(c) }
+            #[no_mangle]
+            pub extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status { f::reset::<M>(c) }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetReal(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut f64) -> Fmi2Status {
+                f::get_real::<M>(c, vr, nvr, value)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetInteger(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut Fmi2Integer) -> Fmi2Status {
+                f::get_integer::<M>(c, vr, nvr, value)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetBoolean(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *mut Fmi2Boolean) -> Fmi2Status {
+                f::get_boolean::<M>(c, nvr)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetString(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *mut Fmi2String) -> Fmi2Status {
+                f::get_string::<M>(c, nvr)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const f64) -> Fmi2Status {
+                f::set_real::<M>(c, vr, nvr, value)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetInteger(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const Fmi2Integer) -> Fmi2Status {
+                f::set_integer::<M>(c, vr, nvr, value)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2SetBoolean(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *const Fmi2Boolean) -> Fmi2Status {
+                f::set_boolean::<M>(c, nvr)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2SetString(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *const Fmi2String) -> Fmi2Status {
+                f::set_string::<M>(c, nvr)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetFMUstate(c: Fmi2Component, _state: *mut Fmi2FmuState) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2GetFMUstate", state::FMU_STATE, "canGetAndSetFMUstate = false")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2SetFMUstate(c: Fmi2Component, _state: Fmi2FmuState) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2SetFMUstate", state::FMU_STATE, "canGetAndSetFMUstate = false")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, _state: *mut Fmi2FmuState) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2FreeFMUstate", state::FMU_STATE, "canGetAndSetFMUstate = false")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, _state: Fmi2FmuState, _size: *mut usize) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2SerializedFMUstateSize", state::FMU_STATE, "canSerializeFMUstate = false")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, _state: Fmi2FmuState, _bytes: *mut Fmi2Byte, _size: usize) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2SerializeFMUstate", state::FMU_STATE, "canSerializeFMUstate = false")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2DeSerializeFMUstate(c: Fmi2Component, _bytes: *const Fmi2Byte, _size: usize, _state: *mut Fmi2FmuState) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2DeSerializeFMUstate", state::FMU_STATE, "canSerializeFMUstate = false")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, _unknown: *const u32, _n_unknown: usize,
+                _known: *const u32, _n_known: usize, _dv_known: *const f64, _dv_unknown: *mut f64) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2GetDirectionalDerivative", state::DIRECTIONAL_DERIVATIVE, "providesDirectionalDerivative = false")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2SetRealInputDerivatives(c: Fmi2Component, _vr: *const u32, _nvr: usize, _order: *const Fmi2Integer, _value: *const f64) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2SetRealInputDerivatives", state::SET_INPUT_DERIVATIVES, "canInterpolateInputs = false")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetRealOutputDerivatives(c: Fmi2Component, _vr: *const u32, _nvr: usize, _order: *const Fmi2Integer, _value: *mut f64) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2GetRealOutputDerivatives", state::GET_OUTPUT_DERIVATIVES, "maxOutputDerivativeOrder = 0")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f64, no_set_prior: Fmi2Boolean) -> Fmi2Status {
+                f::do_step::<M>(c, t, h, no_set_prior)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status { f::cancel_step::<M>(c) }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Status) -> Fmi2Status {
+                f::get_status::<M>(c, kind, value)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut f64) -> Fmi2Status {
+                f::get_real_status::<M>(c, kind, value)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, _value: *mut Fmi2Integer) -> Fmi2Status {
+                f::get_integer_status::<M>(c, kind)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
+                f::get_boolean_status::<M>(c, kind, value)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetStringStatus(c: Fmi2Component, kind: c_int, _value: *mut Fmi2String) -> Fmi2Status {
+                f::get_string_status::<M>(c, kind)
+            }
+        }
+    };
+}

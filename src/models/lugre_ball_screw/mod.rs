@@ -1,0 +1,98 @@
+//! LuGreBallScrew: the ball-screw shaft with LuGre friction (eqs. 1-5) as a model.
+
+mod variables;
+
+pub use variables::{Var, INFO, VARIABLES};
+
+use crate::integrator::{Dopri5, IntegrationError};
+use crate::lugre::LuGreParams;
+use crate::model::{Model, StepError, Warn};
+use crate::plant::{BallScrew, DrivenShaft, ShaftState};
+
+pub struct LuGreBallScrew {
+    plant: BallScrew,
+    state: ShaftState,
+    integrator: Dopri5<3>,
+    /// Counts per revolution of the encoder; 0 = ideal sensor.
+    encoder_counts: i32,
+}
+
+fn finite(name: &str, value: f64) -> Result<f64, String> {
+    if value.is_finite() { Ok(value) } else { Err(format!("{name} = {value} is not finite")) }
+}
+
+impl LuGreBallScrew {
+    /// Encoder reading: q rounded down to a whole count of `2*pi/encoder_counts`.
+    fn measured_position(&self) -> f64 {
+        let q = self.state.position;
+        if self.encoder_counts == 0 {
+            return q;
+        }
+        let resolution = std::f64::consts::TAU / self.encoder_counts as f64;
+        (q / resolution).floor() * resolution
+    }
+}
+
+impl Model for LuGreBallScrew {
+    const INFO: crate::variables::ModelInfo = INFO;
+    crate::generated_description!("LuGreBallScrew");
+
+    fn new(values: &[f64]) -> Result<Self, String> {
+        let get = |v: Var| values[v.index()];
+        let inertia = finite("J", get(Var::J))?;
+        if inertia <= 0.0 {
+            return Err(format!("J = {inertia} must be > 0"));
+        }
+        let friction = LuGreParams {
+            stiffness: get(Var::sigma0),
+            damping: get(Var::sigma1),
+            viscous: get(Var::sigma2),
+            coulomb: get(Var::T_c),
+            stiction: get(Var::T_s),
+            stribeck_velocity: get(Var::qdot_s),
+            stribeck_exponent: get(Var::stribeck_exponent),
+        };
+        friction.validate(["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"])?;
+        let encoder_counts = get(Var::encoder_counts) as i32;
+        if encoder_counts < 0 {
+            return Err(format!("encoder_counts = {encoder_counts} must be >= 0"));
+        }
+        let tolerance = finite("integrator_tolerance", get(Var::integrator_tolerance))?;
+        if !(tolerance > 0.0 && tolerance <= 1e-3) {
+            return Err(format!("integrator_tolerance = {tolerance} must be in (0, 1e-3]"));
+        }
+        let state = ShaftState {
+            position: finite("q0", get(Var::q0))?,
+            velocity: finite("qdot0", get(Var::qdot0))?,
+            bristle_deflection: finite("z0", get(Var::z0))?,
+        };
+        let plant = BallScrew { inertia, friction };
+        Ok(LuGreBallScrew { integrator: Dopri5::new(tolerance, plant.state_scale()), plant, state, encoder_counts })
+    }
+
+    fn calculate_outputs(&mut self, values: &mut [f64]) {
+        values[Var::q.index()] = self.state.position;
+        values[Var::qdot.index()] = self.state.velocity;
+        values[Var::z.index()] = self.state.bristle_deflection;
+        values[Var::T_f.index()] = self.plant.friction_torque(&self.state);
+        values[Var::q_meas.index()] = self.measured_position();
+    }
+
+    fn do_step(&mut self, values: &[f64], time: f64, step: f64, _warn: &mut dyn Warn) -> Result<(), StepError> {
+        let applied_torque = values[Var::u.index()] + values[Var::T_load.index()];
+        let shaft = DrivenShaft { plant: &self.plant, applied_torque };
+        let mut x = self.state.to_array();
+        self.integrator.advance(&shaft, &mut x, step).map_err(|e| {
+            let why = match e {
+                IntegrationError::NonFinite => "the state became non-finite",
+                IntegrationError::StepSizeUnderflow => "the step size fell below the resolution of time",
+                IntegrationError::TooManySteps => "too many sub-steps were needed",
+            };
+            StepError::from(format!(
+                "integration from t = {time} over {step} s failed: {why} (u + T_load = {applied_torque}); state kept at t = {time}"
+            ))
+        })?;
+        self.state = ShaftState::from_array(x);
+        Ok(())
+    }
+}
