@@ -1,0 +1,82 @@
+"""The closed loop of the interface contract: plant.q -> ctrl.q, plant.qdot -> ctrl.qdot,
+ctrl.u -> plant.u, one communication step for both."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .slave import Slave
+
+ROOT = Path(__file__).resolve().parents[1]
+PLANT_FMU = ROOT / "dist" / "LuGreBallScrew.fmu"
+CONTROLLER_FMU = ROOT / "dist" / "FrictionController.fmu"
+
+PLANT_OUTPUTS = ["q", "qdot", "z", "T_f", "q_meas"]
+CONTROLLER_OUTPUTS = ["u", "q_d", "e", "s", "z_hat", "T_z_hat", "T_d_hat", "U_hat"]
+
+# Case 2 of the paper: the plant's friction torques doubled, the controller keeps nominal values.
+CASE2_FACTORS = {"T_c": 2.0, "T_s": 2.0, "sigma0": 2.0, "sigma1": 2.0, "sigma2": 2.0}
+PLANT_DEFAULTS = {"T_c": 0.088, "T_s": 0.11, "sigma0": 86.4, "sigma1": 4.7, "sigma2": 0.05}
+
+
+def case_parameters(case: int) -> dict:
+    """Plant start values of case 1 (defaults) or case 2 (friction doubled)."""
+    if case == 1:
+        return {}
+    if case == 2:
+        return {k: PLANT_DEFAULTS[k] * f for k, f in CASE2_FACTORS.items()}
+    raise ValueError(f"case must be 1 or 2, not {case}")
+
+
+def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: int = 1,
+                plant_values: dict | None = None, controller_values: dict | None = None,
+                scheme: str = "gauss-seidel", plant_fmu=PLANT_FMU, controller_fmu=CONTROLLER_FMU,
+                plant_outputs=PLANT_OUTPUTS, controller_outputs=CONTROLLER_OUTPUTS) -> dict:
+    """Runs the loop from 0 to `stop` and returns {"time": ..., "plant.q": ..., "ctrl.u": ...}.
+
+    scheme "gauss-seidel": at t_k the controller reads the plant's outputs at t_k and the
+    plant receives u evaluated at t_k (direct feedthrough). "jacobi": both read the other's
+    outputs of t_k as they stood before the exchange, so u reaches the plant one step later.
+    """
+    if scheme not in ("gauss-seidel", "jacobi"):
+        raise ValueError(f"unknown scheme {scheme!r}")
+    plant = Slave(plant_fmu, "plant", {**case_parameters(case), **(plant_values or {})}, stop_time=stop)
+    ctrl = Slave(controller_fmu, "controller", {"mode": mode, **(controller_values or {})}, stop_time=stop)
+    try:
+        n = int(round(stop / step))
+        plant_out = plant.reals(plant_outputs)
+        ctrl_out = ctrl.reals(controller_outputs)
+        ctrl_in = ctrl.reals(["q", "qdot"])
+        plant_in = plant.reals(["u"])
+        iq, iqd = plant_outputs.index("q"), plant_outputs.index("qdot")
+        iu = controller_outputs.index("u")
+        traces = np.empty((n + 1, 1 + len(plant_outputs) + len(controller_outputs)))
+        for k in range(n + 1):
+            t = k * step
+            y = plant_out.read()
+            if scheme == "gauss-seidel":
+                ctrl_in.write((y[iq], y[iqd]))
+                c = ctrl_out.read()
+            else:
+                c = ctrl_out.read()
+                ctrl_in.write((y[iq], y[iqd]))
+            plant_in.write((c[iu],))
+            traces[k, 0] = t
+            traces[k, 1:1 + len(plant_outputs)] = y
+            traces[k, 1 + len(plant_outputs):] = c
+            if k < n:
+                # Time as start + k*h, as the master's communication points.
+                ctrl.fmu.fmi2DoStep(ctrl.fmu.component, t, step, 1)
+                plant.fmu.fmi2DoStep(plant.fmu.component, t, step, 1)
+        result = {"time": traces[:, 0]}
+        for i, name in enumerate(plant_outputs):
+            result[f"plant.{name}"] = traces[:, 1 + i]
+        for i, name in enumerate(controller_outputs):
+            result[f"ctrl.{name}"] = traces[:, 1 + len(plant_outputs) + i]
+        result["messages"] = plant.messages + ctrl.messages
+        return result
+    finally:
+        plant.free()
+        ctrl.free()

@@ -1,0 +1,103 @@
+//! FrictionController variables: the public contract of `shared/INTERFACE.md`, declared once.
+//! `build.rs` includes this file to render modelDescription.xml.
+
+use crate::variables::ModelInfo;
+
+/// Every input: the law is evaluated from the measurement and the reference at a sample instant.
+const ALL_INPUTS: &[&str] = &["q", "qdot", "q_ref", "qdot_ref", "qddot_ref"];
+/// What e, edot and s are made of (the reference acceleration enters u only).
+const TRACKING_INPUTS: &[&str] = &["q", "qdot", "q_ref", "qdot_ref"];
+/// Parameters of the friction estimate Phi(qdot)*z_hat at the first instant.
+const OBSERVER_PARAMETERS: &[&str] =
+    &["reference", "J", "sigma0", "sigma1", "T_c", "T_s", "qdot_s", "stribeck_exponent", "c1", "k1"];
+/// Parameters the first command depends on (the integral of e, w and U_hat start at 0).
+const LAW_PARAMETERS: &[&str] = &[
+    "mode", "reference", "J", "sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent",
+    "c1", "c2", "beta", "k1", "u_max", "rfnn_e_scale", "rfnn_edot_scale", "rfnn_seed",
+];
+
+crate::declare_variables! {
+    q: Real, Input, Continuous => .unit("rad").start(0.0)
+        .description("Measured position");
+    qdot: Real, Input, Continuous => .unit("rad/s").start(0.0)
+        .description("Measured velocity");
+    q_ref: Real, Input, Continuous => .unit("rad").start(0.0)
+        .description("External reference position, used when reference = 0");
+    qdot_ref: Real, Input, Continuous => .unit("rad/s").start(0.0)
+        .description("External reference velocity, used when reference = 0");
+    qddot_ref: Real, Input, Continuous => .unit("rad/s2").start(0.0)
+        .description("External reference acceleration, used when reference = 0");
+    u: Real, Output, Discrete => .unit("N.m").depends_on(ALL_INPUTS).initial_depends_on(LAW_PARAMETERS)
+        .description("Torque command, saturated to +-u_max; computed at each sample instant and held in between");
+    q_d: Real, Output, Discrete => .unit("rad").depends_on(&["q_ref"]).initial_depends_on(&["reference"])
+        .description("Reference position in use");
+    e: Real, Output, Discrete => .unit("rad").depends_on(&["q", "q_ref"]).initial_depends_on(&["reference"])
+        .description("Tracking error q_d - q (eq. 10)");
+    s: Real, Output, Discrete => .unit("rad/s").depends_on(TRACKING_INPUTS).initial_depends_on(&["reference", "c1"])
+        .description("Sliding variable edot + c1*e + c2*integral(e) (eq. 9)");
+    z_hat: Real, Output, Discrete => .unit("rad").depends_on(TRACKING_INPUTS).initial_depends_on(&["reference", "J", "sigma1", "k1", "c1"])
+        .description("Observer estimate of the bristle deflection z (eqs. 37-38)");
+    T_z_hat: Real, Output, Discrete => .unit("N.m").depends_on(TRACKING_INPUTS)
+        .initial_depends_on(OBSERVER_PARAMETERS)
+        .description("Estimated friction torque Phi(qdot)*z_hat (eq. 20)");
+    T_d_hat: Real, Output, Discrete => .unit("N.m").depends_on(TRACKING_INPUTS)
+        .initial_depends_on(&["mode", "reference", "rfnn_e_scale", "rfnn_edot_scale", "rfnn_seed"])
+        .description("RFNN estimate of the lumped friction uncertainty (eqs. 21-28)");
+    U_hat: Real, Output, Discrete => .unit("N.m")
+        .description("Adaptive estimate of the RFNN approximation error (eq. 41)");
+    mode: Integer, Parameter, Fixed => .start(2.0)
+        .description("0 = SMC (eq. 11 without the friction term), 1 = SOB (eq. 20 without T_d_hat), 2 = SOB+RFNR (eq. 34)");
+    reference: Integer, Parameter, Fixed => .start(1.0)
+        .description("0 = external inputs q_ref, qdot_ref, qddot_ref; 1 = paper profile 0.2*(1-exp(-2*pi*0.3*t))*sin(2*pi*0.05*t)");
+    sample_period: Real, Parameter, Fixed => .unit("s").start(0.004)
+        .description("Controller sampling period (> 0)");
+    J: Real, Parameter, Fixed => .unit("kg.m2").start(0.246)
+        .description("Nominal inertia used by the controller (> 0)");
+    sigma0: Real, Parameter, Fixed => .unit("N.m/rad").start(86.4)
+        .description("Nominal bristle stiffness (> 0)");
+    sigma1: Real, Parameter, Fixed => .unit("N.m.s/rad").start(4.7)
+        .description("Nominal bristle damping (> 0: the observer divides by it)");
+    sigma2: Real, Parameter, Fixed => .unit("N.m.s/rad").start(0.05)
+        .description("Nominal viscous friction (>= 0)");
+    T_c: Real, Parameter, Fixed => .unit("N.m").start(0.088)
+        .description("Nominal Coulomb friction (0 < T_c <= T_s)");
+    T_s: Real, Parameter, Fixed => .unit("N.m").start(0.11)
+        .description("Nominal stiction level (>= T_c)");
+    qdot_s: Real, Parameter, Fixed => .unit("rad/s").start(0.056)
+        .description("Nominal Stribeck velocity (> 0)");
+    stribeck_exponent: Real, Parameter, Fixed => .unit("1").start(2.0)
+        .description("Nominal exponent i of eq. 4 (> 0)");
+    c1: Real, Parameter, Fixed => .unit("1/s").start(2.0)
+        .description("Sliding surface gain (> 0)");
+    c2: Real, Parameter, Fixed => .unit("1/s2").start(1.0)
+        .description("Sliding surface integral gain (>= 0)");
+    beta: Real, Parameter, Fixed => .unit("N.m.s/rad").start(60.0)
+        .description("Reaching gain (> 0; about [35, 120] works at a 4 ms sample)");
+    k1: Real, Parameter, Fixed => .unit("1").start(0.0)
+        .description("Observer gain of eq. 37 (>= 0)");
+    eta: Real, Parameter, Fixed => .unit("N.m/rad").start(2000.0)
+        .description("Adaptation gain of eq. 41 (>= 0)");
+    u_max: Real, Parameter, Fixed => .unit("N.m").start(3.0)
+        .description("Actuator saturation (> 0)");
+    rfnn_e_scale: Real, Parameter, Fixed => .unit("rad").start(1e-3)
+        .description("RFNN input normalisation of e (> 0)");
+    rfnn_edot_scale: Real, Parameter, Fixed => .unit("rad/s").start(1e-2)
+        .description("RFNN input normalisation of edot (> 0)");
+    rfnn_lr_w: Real, Parameter, Fixed => .unit("1").start(1e4)
+        .description("RFNN learning rate of the output weights, per second (>= 0)");
+    rfnn_lr_m: Real, Parameter, Fixed => .unit("1").start(1.0)
+        .description("RFNN learning rate of the membership centres, per second (>= 0)");
+    rfnn_lr_sigma: Real, Parameter, Fixed => .unit("1").start(1.0)
+        .description("RFNN learning rate of the membership widths, per second (>= 0)");
+    rfnn_lr_r: Real, Parameter, Fixed => .unit("1").start(1.0)
+        .description("RFNN learning rate of the recurrent weights, per second (>= 0)");
+    rfnn_seed: Integer, Parameter, Fixed => .start(0.0)
+        .description("Seed of the RFNN initialisation");
+}
+
+pub const INFO: ModelInfo = ModelInfo {
+    model_identifier: "FrictionController",
+    model_name: "FrictionController",
+    description: "Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)",
+    variables: VARIABLES,
+};
