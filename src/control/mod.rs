@@ -1,1 +1,22 @@
-//! Controller math of section 2 of the paper (no FMI here).
+//! Controller math of section 2 of the paper (no FMI here): plain, deterministic,
+//! allocation-free in the per-sample path.
+//!
+//! - [`reference`]: the paper's desired trajectory with analytic derivatives (misprint 1);
+//! - [`sliding_surface`]: tracking error (eq. 10), integral sliding surface (eq. 9), anti-windup;
+//! - [`laws`]: the SMC / SOB / SOB+RFNR laws (eqs. 11, 20, 34) and saturation;
+//! - [`observer`]: the robust friction state observer (eqs. 37-38, misprint 2);
+//! - [`rfnn`]: the 2-5-5-1 recurrent fuzzy neural network and its learning law (eqs. 21-33);
+//! - [`adaptive`]: the approximation-error estimator (eq. 41, misprint 3);
+//! - [`controller`]: [`FrictionController`], everything tied together per sample.
+
+pub mod adaptive;
+pub mod controller;
+pub mod laws;
+pub mod observer;
+pub mod reference;
+pub mod rfnn;
+pub mod sliding_surface;
+
+pub use controller::{ControlOutput, ControllerParams, FrictionController};
+pub use laws::Mode;
+pub use reference::{paper_reference, ReferenceSample, ReferenceSource};

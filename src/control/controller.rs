@@ -1,0 +1,414 @@
+//! The sampled friction controller of section 2: sliding surface (eq. 9), law (eqs. 11/20/34),
+//! friction state observer (eqs. 37-38), RFNN estimator (eqs. 21-33) and approximation-error
+//! estimator (eq. 41), tied together.
+//!
+//! **Sample-time ordering.** At a sample instant t_k:
+//! 1. the output is computed from the states at t_k (integral I_k, observer w_k, U_hat_k, RFNN
+//!    parameters and memory O(k-1)) and the inputs at t_k (q_k, qdot_k, reference at t_k):
+//!    `u_k = sat(law(t_k))`. This is [`FrictionController::control`]; it changes nothing, so a
+//!    master may call it as often as it likes (direct feedthrough);
+//! 2. the states are advanced to t_{k+1} using the inputs at t_k and the applied u_k, which is
+//!    held over [t_k, t_{k+1}) by the actuator: I by forward Euler with conditional integration,
+//!    w by the exact exponential step of eq. 38 fed u_k, U_hat by forward Euler of eq. 41, the RFNN
+//!    memory becomes O(k) and the parameters take one gradient step with delta_k.
+//!    This is [`FrictionController::advance_sample`], which also returns the output of step 1.
+//!
+//! No state depends on an input later than its own sample, so the controller is causal and its
+//! output at t_k is a function of the inputs at t_k (no hidden one-sample delay in u), as in the
+//! paper's Turbo-C loop (read encoder, compute, write DA, update estimators).
+//!
+//! **Anti-windup.** Every integrator that feeds u (the integral of e, U_hat, the RFNN learning) is
+//! frozen for a sample in which the unsaturated law is beyond +-u_max and its integrand would push
+//! it further ([`integration_allowed`]). The observer is not frozen: it is fed the applied
+//! (saturated) torque and stays consistent with the plant through saturation.
+//!
+//! The per-sample path allocates nothing; a sample costs about a dozen exponentials/divisions.
+
+use super::adaptive::ApproximationErrorEstimator;
+use super::laws::{
+    control_law, inertial_feedforward, nominal_torque, saturate, Compensation, Mode, SlidingModeGains,
+};
+use super::observer::{FrictionStateObserver, ObserverInputs};
+use super::reference::{ReferenceSample, ReferenceSource};
+use super::rfnn::{LearningRates, LearningSignal, Rfnn, RfnnConfig, RfnnForward};
+use super::sliding_surface::{integration_allowed, tracking_error, SlidingSurface, TrackingError};
+use crate::plant::BallScrew;
+
+/// User-facing names of the nominal friction parameters, in `LuGreParams::validate` order.
+pub const NOMINAL_FRICTION_NAMES: [&str; 7] =
+    ["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"];
+
+/// Parameters of the controller; field names follow INTERFACE.md (FrictionController), and
+/// [`Default`] gives its defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerParams {
+    /// 0 = SMC, 1 = SOB, 2 = SOB+RFNR ([`Mode`]).
+    pub mode: i32,
+    /// 0 = external reference inputs, 1 = paper profile ([`ReferenceSource`]).
+    pub reference: i32,
+    /// Sampling period (s).
+    pub sample_period: f64,
+    /// Nominal model: J and the LuGre parameters sigma0, sigma1, sigma2, T_c, T_s, qdot_s,
+    /// stribeck_exponent.
+    pub nominal: BallScrew,
+    /// c1 (1/s), eq. 9.
+    pub c1: f64,
+    /// c2 (1/s^2), eq. 9.
+    pub c2: f64,
+    /// beta (N.m.s/rad), eq. 11.
+    pub beta: f64,
+    /// k1, eq. 37.
+    pub k1: f64,
+    /// eta (N.m/rad), eq. 41.
+    pub eta: f64,
+    /// Actuator limit (N.m).
+    pub u_max: f64,
+    /// RFNN input normalisation of e (rad).
+    pub rfnn_e_scale: f64,
+    /// RFNN input normalisation of edot (rad/s).
+    pub rfnn_edot_scale: f64,
+    /// Learning rates per second.
+    pub rfnn_lr_w: f64,
+    pub rfnn_lr_m: f64,
+    pub rfnn_lr_sigma: f64,
+    pub rfnn_lr_r: f64,
+    /// Seed of the RFNN initialisation.
+    pub rfnn_seed: i32,
+    /// delta of the learning law (not an interface variable; default e).
+    pub rfnn_learning_signal: LearningSignal,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        ControllerParams {
+            mode: 2,
+            reference: 1,
+            sample_period: 0.004,
+            nominal: BallScrew::PAPER,
+            c1: 2.0,
+            c2: 1.0,
+            beta: 60.0,
+            k1: 0.0,
+            eta: 2000.0,
+            u_max: 3.0,
+            rfnn_e_scale: 1e-3,
+            rfnn_edot_scale: 1e-2,
+            rfnn_lr_w: 1e4,
+            rfnn_lr_m: 1.0,
+            rfnn_lr_sigma: 1.0,
+            rfnn_lr_r: 1.0,
+            rfnn_seed: 0,
+            rfnn_learning_signal: LearningSignal::TrackingError,
+        }
+    }
+}
+
+impl ControllerParams {
+    /// Checks every parameter; the message names the first offending one by its interface name.
+    pub fn validate(&self) -> Result<(), String> {
+        Mode::try_from(self.mode)?;
+        ReferenceSource::try_from(self.reference)?;
+        let reals: [(&str, f64); 13] = [
+            ("sample_period", self.sample_period),
+            ("J", self.nominal.inertia),
+            ("c1", self.c1),
+            ("c2", self.c2),
+            ("beta", self.beta),
+            ("k1", self.k1),
+            ("eta", self.eta),
+            ("u_max", self.u_max),
+            ("rfnn_e_scale", self.rfnn_e_scale),
+            ("rfnn_edot_scale", self.rfnn_edot_scale),
+            ("rfnn_lr_w", self.rfnn_lr_w),
+            ("rfnn_lr_m", self.rfnn_lr_m),
+            ("rfnn_lr_sigma", self.rfnn_lr_sigma),
+        ];
+        for (name, value) in reals.iter().chain(&[("rfnn_lr_r", self.rfnn_lr_r)]) {
+            if !value.is_finite() {
+                return Err(format!("{name} = {value} is not finite"));
+            }
+        }
+        self.nominal.friction.validate(NOMINAL_FRICTION_NAMES)?;
+        let positive = |name: &str, v: f64| {
+            if v > 0.0 { Ok(()) } else { Err(format!("{name} = {v} must be > 0")) }
+        };
+        let non_negative = |name: &str, v: f64| {
+            if v >= 0.0 { Ok(()) } else { Err(format!("{name} = {v} must be >= 0")) }
+        };
+        positive("sample_period", self.sample_period)?;
+        positive("J", self.nominal.inertia)?;
+        // The observer divides by sigma1 (eqs. 37-38), so it must be strictly positive here.
+        if !(self.nominal.friction.damping > 0.0) {
+            return Err(format!(
+                "sigma1 = {} must be > 0 (the observer divides by it)",
+                self.nominal.friction.damping
+            ));
+        }
+        positive("c1", self.c1)?;
+        non_negative("c2", self.c2)?;
+        positive("beta", self.beta)?;
+        non_negative("k1", self.k1)?;
+        non_negative("eta", self.eta)?;
+        positive("u_max", self.u_max)?;
+        positive("rfnn_e_scale", self.rfnn_e_scale)?;
+        positive("rfnn_edot_scale", self.rfnn_edot_scale)?;
+        non_negative("rfnn_lr_w", self.rfnn_lr_w)?;
+        non_negative("rfnn_lr_m", self.rfnn_lr_m)?;
+        non_negative("rfnn_lr_sigma", self.rfnn_lr_sigma)?;
+        non_negative("rfnn_lr_r", self.rfnn_lr_r)?;
+        Ok(())
+    }
+}
+
+/// The controller outputs at one instant (names as in INTERFACE.md, plus a few diagnostics).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControlOutput {
+    /// Torque command, saturated to +-u_max (N.m).
+    pub u: f64,
+    /// The law before saturation (N.m).
+    pub u_unsaturated: f64,
+    /// Reference in use, q_d (rad), and its derivatives.
+    pub q_d: f64,
+    pub qdot_d: f64,
+    pub qddot_d: f64,
+    /// e = q_d - q (rad), eq. 10.
+    pub e: f64,
+    /// edot = qdot_d - qdot (rad/s).
+    pub edot: f64,
+    /// Sliding variable s (rad/s), eq. 9.
+    pub s: f64,
+    /// Phi(qdot) of the nominal model (N.m/rad), eq. 7.
+    pub phi: f64,
+    /// Observer estimate z_hat (rad), eq. 37. Computed in every mode, applied from mode 1 on.
+    pub z_hat: f64,
+    /// `T_z_hat = Phi(qdot)*z_hat` (N.m). In mode 0 it is reported but not applied.
+    pub t_z_hat: f64,
+    /// RFNN estimate T_d_hat (N.m); 0 unless mode 2.
+    pub t_d_hat: f64,
+    /// U_hat (N.m), eq. 41; 0 unless mode 2.
+    pub u_hat: f64,
+}
+
+/// Intermediate values of one evaluation that the state update reuses.
+#[derive(Clone, Copy, Debug)]
+struct Evaluation {
+    output: ControlOutput,
+    error: TrackingError,
+    position: f64,
+    velocity: f64,
+    inertial_feedforward: f64,
+    rfnn_pass: RfnnForward,
+}
+
+/// The sampled controller. Plain data (`Copy`), no heap.
+#[derive(Clone, Copy, Debug)]
+pub struct FrictionController {
+    params: ControllerParams,
+    mode: Mode,
+    reference: ReferenceSource,
+    gains: SlidingModeGains,
+    surface: SlidingSurface,
+    observer: FrictionStateObserver,
+    approximation: ApproximationErrorEstimator,
+    rfnn: Rfnn,
+    initial_rfnn: Rfnn,
+}
+
+impl FrictionController {
+    /// A controller at its initial state (all estimator states 0, RFNN from the seed).
+    pub fn new(params: ControllerParams) -> Result<Self, String> {
+        params.validate()?;
+        let rfnn = Rfnn::new(
+            RfnnConfig {
+                error_scale: params.rfnn_e_scale,
+                error_rate_scale: params.rfnn_edot_scale,
+                rates: LearningRates {
+                    output_weight: params.rfnn_lr_w,
+                    centre: params.rfnn_lr_m,
+                    width: params.rfnn_lr_sigma,
+                    recurrent: params.rfnn_lr_r,
+                },
+                signal: params.rfnn_learning_signal,
+            },
+            params.rfnn_seed,
+        );
+        Ok(FrictionController {
+            params,
+            mode: Mode::try_from(params.mode)?,
+            reference: ReferenceSource::try_from(params.reference)?,
+            gains: SlidingModeGains { c1: params.c1, c2: params.c2, beta: params.beta },
+            surface: SlidingSurface::new(params.c1, params.c2),
+            observer: FrictionStateObserver::new(&params.nominal, params.k1, params.sample_period),
+            approximation: ApproximationErrorEstimator::new(params.eta),
+            rfnn,
+            initial_rfnn: rfnn,
+        })
+    }
+
+    /// Back to the initial state (same parameters, same seed).
+    pub fn reset(&mut self) {
+        self.surface = SlidingSurface::new(self.params.c1, self.params.c2);
+        self.observer.set_auxiliary(0.0);
+        self.approximation = ApproximationErrorEstimator::new(self.params.eta);
+        self.rfnn = self.initial_rfnn;
+    }
+
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+    pub fn sample_period(&self) -> f64 {
+        self.params.sample_period
+    }
+    /// Integral of e at the current sample (rad.s).
+    pub fn error_integral(&self) -> f64 {
+        self.surface.error_integral()
+    }
+    /// Observer state w (rad).
+    pub fn observer_auxiliary(&self) -> f64 {
+        self.observer.auxiliary()
+    }
+    /// The RFNN (parameters and memory).
+    pub fn rfnn(&self) -> &Rfnn {
+        &self.rfnn
+    }
+
+    #[inline]
+    fn evaluate(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> Evaluation {
+        let nominal = &self.params.nominal;
+        let reference = self.reference.sample(t, *external);
+        let error = tracking_error(&reference, q, qdot);
+        let s = self.surface.value(&error);
+        let phi = nominal.friction.phi(qdot);
+        let z_hat = self.observer.bristle_deflection_estimate(s, error.position);
+        let t_z_hat = phi * z_hat;
+        let (rfnn_pass, t_d_hat, u_hat) = if self.mode.uses_estimators() {
+            let pass = self.rfnn.forward(error.position, error.velocity);
+            (pass, pass.output, self.approximation.estimate())
+        } else {
+            (RfnnForward::default(), 0.0, 0.0)
+        };
+        let feedforward = inertial_feedforward(nominal, &self.gains, &reference, &error);
+        let sigma3 = nominal.friction.damping + nominal.friction.viscous;
+        let u_nominal = feedforward + sigma3 * qdot + self.gains.beta * s;
+        debug_assert!(
+            (u_nominal - nominal_torque(nominal, &self.gains, &reference, &error, qdot, s)).abs()
+                <= 1e-12 * (1.0 + u_nominal.abs())
+        );
+        let compensation = Compensation {
+            friction_state: t_z_hat,
+            lumped_uncertainty: t_d_hat,
+            approximation_error: u_hat,
+        };
+        let u_unsaturated = control_law(self.mode, u_nominal, &compensation);
+        Evaluation {
+            output: ControlOutput {
+                u: saturate(u_unsaturated, self.params.u_max),
+                u_unsaturated,
+                q_d: reference.position,
+                qdot_d: reference.velocity,
+                qddot_d: reference.acceleration,
+                e: error.position,
+                edot: error.velocity,
+                s,
+                phi,
+                z_hat,
+                t_z_hat,
+                t_d_hat,
+                u_hat,
+            },
+            error,
+            position: q,
+            velocity: qdot,
+            inertial_feedforward: feedforward,
+            rfnn_pass,
+        }
+    }
+
+    /// The law at time `t` for the measured position `q` (rad) and velocity `qdot` (rad/s), with
+    /// `external` used as the reference when `reference = 0`. Does not change any state.
+    #[inline]
+    pub fn control(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> ControlOutput {
+        self.evaluate(t, q, qdot, external).output
+    }
+
+    /// Computes the output at the sample instant `t` (as [`control`](Self::control)), applies its
+    /// saturated u, and advances every state by one sample period. Returns the output at `t`.
+    /// On a non-finite state the controller is left unchanged and the error names the state.
+    #[inline]
+    pub fn advance_sample(
+        &mut self,
+        t: f64,
+        q: f64,
+        qdot: f64,
+        external: &ReferenceSample,
+    ) -> Result<ControlOutput, String> {
+        let evaluation = self.evaluate(t, q, qdot, external);
+        self.commit(t, &evaluation, evaluation.output.u)
+    }
+
+    /// As [`advance_sample`](Self::advance_sample), but the observer is fed `applied_torque`,
+    /// the torque that actually acted on the plant over the coming sample (if it differs from the
+    /// controller's own command, e.g. an external limiter).
+    pub fn advance_sample_with_applied_torque(
+        &mut self,
+        t: f64,
+        q: f64,
+        qdot: f64,
+        external: &ReferenceSample,
+        applied_torque: f64,
+    ) -> Result<ControlOutput, String> {
+        let evaluation = self.evaluate(t, q, qdot, external);
+        self.commit(t, &evaluation, applied_torque)
+    }
+
+    #[inline]
+    fn commit(&mut self, t: f64, ev: &Evaluation, applied_torque: f64) -> Result<ControlOutput, String> {
+        let h = self.params.sample_period;
+        let u_max = self.params.u_max;
+        let out = &ev.output;
+        let mut next = *self;
+        next.surface.advance(&ev.error, h, out.u_unsaturated, u_max);
+        next.observer.advance(&ObserverInputs {
+            velocity: ev.velocity,
+            error: out.e,
+            error_rate: out.edot,
+            sliding: out.s,
+            inertial_feedforward: ev.inertial_feedforward,
+            phi: out.phi,
+            applied_torque,
+            lumped_uncertainty: out.t_d_hat,
+            approximation_error: out.u_hat,
+        });
+        if self.mode.uses_estimators() {
+            next.approximation.advance(out.s, h, out.u_unsaturated, u_max);
+            let delta = match self.rfnn.config.signal {
+                LearningSignal::TrackingError => out.e,
+                LearningSignal::SlidingVariable => out.s,
+            };
+            let learn = integration_allowed(out.u_unsaturated, u_max, delta);
+            next.rfnn.end_sample(&ev.rfnn_pass, delta, h, learn);
+        }
+        let failed = if !next.surface.error_integral().is_finite() {
+            Some("integral of e")
+        } else if !next.observer.auxiliary().is_finite() {
+            Some("observer state w")
+        } else if !next.approximation.estimate().is_finite() {
+            Some("U_hat")
+        } else {
+            next.rfnn.check_finite().err()
+        };
+        if let Some(state) = failed {
+            return Err(format!(
+                "controller state {state} became non-finite at t = {t} (q = {}, qdot = {}, u = {})",
+                ev.position,
+                ev.velocity,
+                out.u
+            ));
+        }
+        *self = next;
+        Ok(*out)
+    }
+}
