@@ -6,7 +6,7 @@
 //! **Discretisation.** Forward Euler once per sample, `U_hat_{k+1} = U_hat_k + h*eta*s_k`: exact for
 //! s held over the sample and causal (U_hat_k depends only on s before t_k). Like the integral of
 //! e it uses conditional integration (see
-//! [`integration_allowed`](super::sliding_surface::integration_allowed)): U_hat adds to u with
+//! [`integration_allowed`]): U_hat adds to u with
 //! sign +1, so the update is skipped while the command is saturated and `s*u > 0`.
 
 use super::sliding_surface::integration_allowed;

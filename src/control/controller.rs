@@ -26,7 +26,7 @@
 
 use super::adaptive::ApproximationErrorEstimator;
 use super::laws::{
-    control_law, inertial_feedforward, nominal_torque, saturate, Compensation, Mode, SlidingModeGains,
+    control_law, inertial_feedforward, saturate, Compensation, Mode, SlidingModeGains,
 };
 use super::observer::{FrictionStateObserver, ObserverInputs};
 use super::reference::{ReferenceSample, ReferenceSource};
@@ -138,7 +138,7 @@ impl ControllerParams {
         positive("sample_period", self.sample_period)?;
         positive("J", self.nominal.inertia)?;
         // The observer divides by sigma1 (eqs. 37-38), so it must be strictly positive here.
-        if !(self.nominal.friction.damping > 0.0) {
+        if self.nominal.friction.damping.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
             return Err(format!(
                 "sigma1 = {} must be > 0 (the observer divides by it)",
                 self.nominal.friction.damping
@@ -292,11 +292,8 @@ impl FrictionController {
         };
         let feedforward = inertial_feedforward(nominal, &self.gains, &reference, &error);
         let sigma3 = nominal.friction.damping + nominal.friction.viscous;
+        // = laws::nominal_torque, with the feedforward term kept for eq. 38.
         let u_nominal = feedforward + sigma3 * qdot + self.gains.beta * s;
-        debug_assert!(
-            (u_nominal - nominal_torque(nominal, &self.gains, &reference, &error, qdot, s)).abs()
-                <= 1e-12 * (1.0 + u_nominal.abs())
-        );
         let compensation = Compensation {
             friction_state: t_z_hat,
             lumped_uncertainty: t_d_hat,

@@ -1,7 +1,7 @@
 //! Controller math of section 2 of the paper (no FMI here): plain, deterministic,
 //! allocation-free in the per-sample path.
 //!
-//! - [`reference`]: the paper's desired trajectory with analytic derivatives (misprint 1);
+//! - [`reference`](mod@reference): the paper's desired trajectory with analytic derivatives (misprint 1);
 //! - [`sliding_surface`]: tracking error (eq. 10), integral sliding surface (eq. 9), anti-windup;
 //! - [`laws`]: the SMC / SOB / SOB+RFNR laws (eqs. 11, 20, 34) and saturation;
 //! - [`observer`]: the robust friction state observer (eqs. 37-38, misprint 2);
@@ -20,3 +20,6 @@ pub mod sliding_surface;
 pub use controller::{ControlOutput, ControllerParams, FrictionController};
 pub use laws::Mode;
 pub use reference::{paper_reference, ReferenceSample, ReferenceSource};
+
+#[cfg(test)]
+mod closed_loop_tests;

@@ -182,15 +182,15 @@ impl Rfnn {
         ];
         let mut rules = [0.0; RULES];
         let mut output = 0.0;
-        for k in 0..RULES {
+        for (k, rule) in rules.iter_mut().enumerate() {
             let mut exponent = 0.0;
-            for i in 0..INPUTS {
-                let d = inputs[i] - self.centres[i][k];
+            for (i, input) in inputs.iter().enumerate() {
+                let d = input - self.centres[i][k];
                 let sigma = self.widths[i][k];
                 exponent += d * d / (sigma * sigma);
             }
-            rules[k] = (-exponent).exp();
-            output += self.output_weights[k] * rules[k];
+            *rule = (-exponent).exp();
+            output += self.output_weights[k] * *rule;
         }
         RfnnForward { previous, inputs, rules, output }
     }
