@@ -413,3 +413,29 @@ fn low_beta_chatters() {
         assert!(du > 0.05, "beta = 10 in mode {mode} should chatter, max |du| = {du}");
     }
 }
+
+/// Exploration, not a claim: `cargo test --lib variants -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn variants() {
+    use super::rfnn::LearningSignal;
+    let case2 = BallScrew { inertia: 0.246, friction: LuGreParams::PAPER.doubled() };
+    let d = ControllerParams::default();
+    let variants: [(&str, ControllerParams); 6] = [
+        ("defaults", d),
+        ("k1 = 0.5", ControllerParams { k1: 0.5, ..d }),
+        ("delta = s", ControllerParams { rfnn_learning_signal: LearningSignal::SlidingVariable, ..d }),
+        ("eta = 0 (RFNN only)", ControllerParams { eta: 0.0, ..d }),
+        ("lr = 0 (U_hat only)", ControllerParams { rfnn_lr_w: 0.0, rfnn_lr_m: 0.0, rfnn_lr_sigma: 0.0, rfnn_lr_r: 0.0, ..d }),
+        ("Ts = 2 ms", ControllerParams { sample_period: 0.002, ..d }),
+    ];
+    for (name, p) in variants {
+        for (case, plant) in [(1, BallScrew::PAPER), (2, case2)] {
+            let run = simulate(&plant, p, 40.0);
+            println!(
+                "{name:<22} case {case}: RMS e {:.3e}  peak e {:.3e}  max|du| {:.3e}",
+                run.rms_e(0.0, 40.0), run.peak_e(0.0, 40.0), run.max_du(1.0)
+            );
+        }
+    }
+}

@@ -14,8 +14,8 @@
 //!    This is [`FrictionController::advance_sample`], which also returns the output of step 1.
 //!
 //! No state depends on an input later than its own sample, so the controller is causal and its
-//! output at t_k is a function of the inputs at t_k (no hidden one-sample delay in u), as in the
-//! paper's Turbo-C loop (read encoder, compute, write DA, update estimators).
+//! output at t_k is a function of the inputs at t_k (no hidden one-sample delay in u): the usual
+//! order of a sampled loop (read sensors, compute and write u, then update the estimators).
 //!
 //! **Anti-windup.** Every integrator that feeds u (the integral of e, U_hat, the RFNN learning) is
 //! frozen for a sample in which the unsaturated law is beyond +-u_max and its integrand would push
