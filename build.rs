@@ -8,6 +8,9 @@ mod variables;
 #[path = "src/models/lugre_ball_screw/variables.rs"]
 mod lugre_ball_screw;
 
+#[path = "src/models/friction_controller/variables.rs"]
+mod friction_controller;
+
 #[path = "build/model_description.rs"]
 mod model_description;
 
@@ -16,7 +19,7 @@ fn main() {
     println!("cargo:rerun-if-changed=src/models");
     println!("cargo:rerun-if-changed=build");
     let out_dir = std::path::PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
-    for info in [&lugre_ball_screw::INFO] {
+    for info in [&lugre_ball_screw::INFO, &friction_controller::INFO] {
         let rendered = model_description::render(info);
         let id = info.model_identifier;
         std::fs::write(out_dir.join(format!("{id}.xml")), &rendered.xml).expect("write xml");

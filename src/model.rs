@@ -33,8 +33,9 @@ pub trait Model: Sized + Send + 'static {
     const GUID: &'static str;
 
     /// Builds the model from parameter and initial values at the end of
-    /// initialisation. The error names the offending parameter and its value.
-    fn new(values: &[f64]) -> Result<Self, String>;
+    /// initialisation (time = the experiment's start time). The error names the
+    /// offending parameter and its value.
+    fn new(values: &[f64], start_time: f64) -> Result<Self, String>;
 
     /// Writes the outputs at the current instant into `values` (inputs are current).
     fn calculate_outputs(&mut self, values: &mut [f64]);

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use frictionfmu::model::Model;
-use frictionfmu::models::LuGreBallScrew;
+use frictionfmu::models::{FrictionController, LuGreBallScrew};
 
 struct Fmu {
     identifier: &'static str,
@@ -28,7 +28,7 @@ fn main() {
 }
 
 fn run() -> Result<(), String> {
-    let fmus = [fmu::<LuGreBallScrew>("lugre_ball_screw_fmu")];
+    let fmus = [fmu::<LuGreBallScrew>("lugre_ball_screw_fmu"), fmu::<FrictionController>("friction_controller_fmu")];
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut build = Command::new(cargo);

@@ -127,7 +127,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn exit_initialization_mode(&mut self) -> Fmi2Status {
-        match M::new(&self.values) {
+        match M::new(&self.values, self.start_time) {
             Ok(model) => {
                 self.model = Some(model);
                 self.outputs_stale = true;
@@ -187,7 +187,7 @@ impl<M: Model> Instance<M> {
             Some(model) => model.calculate_outputs(&mut self.values),
             None => {
                 // Initialization mode: outputs follow from the parameters set so far.
-                match M::new(&self.values) {
+                match M::new(&self.values, self.start_time) {
                     Ok(mut model) => model.calculate_outputs(&mut self.values),
                     Err(message) => {
                         return Err(self.error(&format!("{function}: outputs cannot be calculated yet: {message}")))

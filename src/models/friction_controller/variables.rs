@@ -93,6 +93,8 @@ crate::declare_variables! {
         .description("RFNN learning rate of the recurrent weights, per second (>= 0)");
     rfnn_seed: Integer, Parameter, Fixed => .start(0.0)
         .description("Seed of the RFNN initialisation");
+    rfnn_learning_signal: Integer, Parameter, Fixed => .start(0.0)
+        .description("Output error delta of the RFNN learning law: 0 = e (gradient of e^2/2, eq. 29), 1 = s; not in the contract v1");
 }
 
 pub const INFO: ModelInfo = ModelInfo {

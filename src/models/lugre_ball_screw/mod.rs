@@ -37,7 +37,7 @@ impl Model for LuGreBallScrew {
     const INFO: crate::variables::ModelInfo = INFO;
     crate::generated_description!("LuGreBallScrew");
 
-    fn new(values: &[f64]) -> Result<Self, String> {
+    fn new(values: &[f64], _start_time: f64) -> Result<Self, String> {
         let get = |v: Var| values[v.index()];
         let inertia = finite("J", get(Var::J))?;
         if inertia <= 0.0 {

@@ -1,0 +1,170 @@
+//! FrictionController: the sampled SMC / SOB / SOB+RFNR controller of section 2 as a model.
+//!
+//! Sampling: sample k is due at `t_k = start + k*sample_period`. At a communication point
+//! that is a sample instant, the outputs are the law evaluated from the inputs set at that
+//! point (direct feedthrough); between sample instants they hold the last sample's values.
+//! doStep runs every sample that falls due in `[t, t + h)` once, with the inputs held as set
+//! at `t`, so a communication step of sample_period/4 gives the same loop as sample_period.
+
+mod variables;
+
+pub use variables::{Var, INFO, VARIABLES};
+
+use crate::control::controller::{ControlOutput, ControllerParams, FrictionController as Controller};
+use crate::control::reference::ReferenceSample;
+use crate::control::rfnn::LearningSignal;
+use crate::lugre::LuGreParams;
+use crate::model::{Model, StepError, Warn};
+use crate::plant::BallScrew;
+
+pub struct FrictionController {
+    controller: Controller,
+    start_time: f64,
+    /// Index of the next sample to run.
+    next_sample: u64,
+    /// Current time: the end of the last doStep.
+    time: f64,
+    /// Outputs of the last sample that ran, held until the next one.
+    held: Option<ControlOutput>,
+}
+
+/// Two instants closer than this (relative to the time) are the same instant.
+const SAME_INSTANT: f64 = 1e-9;
+
+fn same_instant(a: f64, b: f64) -> bool {
+    (a - b).abs() <= SAME_INSTANT * a.abs().max(b.abs()).max(1.0)
+}
+
+fn integer(name: &str, value: f64) -> Result<i32, String> {
+    if value.fract() == 0.0 && value.abs() <= i32::MAX as f64 {
+        Ok(value as i32)
+    } else {
+        Err(format!("{name} = {value} is not an integer"))
+    }
+}
+
+fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
+    let get = |v: Var| values[v.index()];
+    let rfnn_learning_signal = match integer("rfnn_learning_signal", get(Var::rfnn_learning_signal))? {
+        0 => LearningSignal::TrackingError,
+        1 => LearningSignal::SlidingVariable,
+        other => return Err(format!("rfnn_learning_signal = {other} must be 0 (e) or 1 (s)")),
+    };
+    Ok(ControllerParams {
+        mode: integer("mode", get(Var::mode))?,
+        reference: integer("reference", get(Var::reference))?,
+        sample_period: get(Var::sample_period),
+        nominal: BallScrew {
+            inertia: get(Var::J),
+            friction: LuGreParams {
+                stiffness: get(Var::sigma0),
+                damping: get(Var::sigma1),
+                viscous: get(Var::sigma2),
+                coulomb: get(Var::T_c),
+                stiction: get(Var::T_s),
+                stribeck_velocity: get(Var::qdot_s),
+                stribeck_exponent: get(Var::stribeck_exponent),
+            },
+        },
+        c1: get(Var::c1),
+        c2: get(Var::c2),
+        beta: get(Var::beta),
+        k1: get(Var::k1),
+        eta: get(Var::eta),
+        u_max: get(Var::u_max),
+        rfnn_e_scale: get(Var::rfnn_e_scale),
+        rfnn_edot_scale: get(Var::rfnn_edot_scale),
+        rfnn_lr_w: get(Var::rfnn_lr_w),
+        rfnn_lr_m: get(Var::rfnn_lr_m),
+        rfnn_lr_sigma: get(Var::rfnn_lr_sigma),
+        rfnn_lr_r: get(Var::rfnn_lr_r),
+        rfnn_seed: integer("rfnn_seed", get(Var::rfnn_seed))?,
+        rfnn_learning_signal,
+    })
+}
+
+struct Inputs {
+    q: f64,
+    qdot: f64,
+    external: ReferenceSample,
+}
+
+fn inputs(values: &[f64]) -> Inputs {
+    Inputs {
+        q: values[Var::q.index()],
+        qdot: values[Var::qdot.index()],
+        external: ReferenceSample {
+            position: values[Var::q_ref.index()],
+            velocity: values[Var::qdot_ref.index()],
+            acceleration: values[Var::qddot_ref.index()],
+        },
+    }
+}
+
+impl FrictionController {
+    fn sample_time(&self, k: u64) -> f64 {
+        self.start_time + k as f64 * self.controller.sample_period()
+    }
+
+    fn sample_due_now(&self) -> bool {
+        same_instant(self.sample_time(self.next_sample), self.time)
+    }
+}
+
+impl Model for FrictionController {
+    const INFO: crate::variables::ModelInfo = INFO;
+    crate::generated_description!("FrictionController");
+
+    fn new(values: &[f64], start_time: f64) -> Result<Self, String> {
+        let controller = Controller::new(parameters(values)?)?;
+        Ok(FrictionController { controller, start_time, next_sample: 0, time: start_time, held: None })
+    }
+
+    fn calculate_outputs(&mut self, values: &mut [f64]) {
+        let output = match (self.sample_due_now(), self.held) {
+            (false, Some(held)) => held,
+            // At a sample instant (or before the first sample): the law from the inputs now.
+            _ => {
+                let x = inputs(values);
+                self.controller.control(self.time, x.q, x.qdot, &x.external)
+            }
+        };
+        values[Var::u.index()] = output.u;
+        values[Var::q_d.index()] = output.q_d;
+        values[Var::e.index()] = output.e;
+        values[Var::s.index()] = output.s;
+        values[Var::z_hat.index()] = output.z_hat;
+        values[Var::T_z_hat.index()] = output.t_z_hat;
+        values[Var::T_d_hat.index()] = output.t_d_hat;
+        values[Var::U_hat.index()] = output.u_hat;
+    }
+
+    fn do_step(&mut self, values: &[f64], time: f64, step: f64, warn: &mut dyn Warn) -> Result<(), StepError> {
+        let end = time + step;
+        let x = inputs(values);
+        let mut next = self.next_sample;
+        let mut held = self.held;
+        let mut controller = self.controller;
+        // Every sample due in [time, end): those after `time` see the inputs held from `time`.
+        loop {
+            let t_k = self.sample_time(next);
+            if t_k > end || same_instant(t_k, end) {
+                break;
+            }
+            if t_k > time && !same_instant(t_k, time) {
+                warn.warn(&format!(
+                    "sample at t = {t_k} falls inside the communication step [{time}, {end}]: it uses the inputs of t = {time} (the master samples slower than sample_period = {})",
+                    controller.sample_period()
+                ));
+            }
+            held = Some(controller.advance_sample(t_k, x.q, x.qdot, &x.external).map_err(StepError::from)?);
+            next += 1;
+        }
+        // Commit only once every sample succeeded, so a failure leaves the state as it was.
+        self.controller = controller;
+        self.next_sample = next;
+        self.held = held;
+        self.time = end;
+        Ok(())
+    }
+}
