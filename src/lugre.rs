@@ -138,3 +138,108 @@ impl LuGreParams {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const P: LuGreParams = LuGreParams::PAPER;
+
+    fn close(actual: f64, expected: f64, relative: f64) -> bool {
+        (actual - expected).abs() <= relative * expected.abs()
+    }
+
+    #[test]
+    fn g_matches_hand_computed_values_for_the_paper_set() {
+        // g(0) = T_s/sigma0 = 0.11/86.4
+        assert!(close(P.g(0.0), 1.273148148148148e-3, 1e-14));
+        // g(qdot_s) = (0.088 + 0.022/e)/86.4, the same for either sign
+        assert!(close(P.g(0.056), 1.1121915243723578e-3, 1e-14));
+        assert_eq!(P.g(-0.056), P.g(0.056));
+        // Far above qdot_s only Coulomb remains: 0.088/86.4
+        assert!(close(P.g(1.0), 1.0185185185185184e-3, 1e-14));
+        // The shape term with a non-integer exponent is defined for v < 0 too.
+        let p = LuGreParams { stribeck_exponent: 1.5, ..P };
+        let expected = (0.088 + 0.022 * (-(0.5f64).powf(1.5)).exp()) / 86.4;
+        assert!(close(p.g(-0.028), expected, 1e-14));
+        assert_eq!(p.g(-0.028), p.g(0.028));
+    }
+
+    #[test]
+    fn f_and_phi_match_hand_computed_values() {
+        // f = |v|/g: 0.056*86.4/(0.088 + 0.022/e)
+        assert!(close(P.f(0.056), 50.35104006173976, 1e-13));
+        assert!(close(P.f(-0.056), 50.35104006173976, 1e-13));
+        assert_eq!(P.f(0.0), 0.0);
+        // Phi = sigma0 - sigma1*f
+        assert_eq!(P.phi(0.0), 86.4);
+        assert!(close(P.phi(0.02), 10.755565898491838, 1e-12));
+        assert!(close(P.phi(0.056), -150.24988829017687, 1e-13));
+        // Near the top speed of the paper's reference (PAPER_NOTES: "down to about -213").
+        assert!(close(P.phi(0.069), -215.4679745618021, 1e-13));
+    }
+
+    #[test]
+    fn phi_changes_sign_near_0_023_rad_per_s() {
+        // Root of sigma0*g(v) = sigma1*|v|, found by bisection of the hand formula: 0.0226953 rad/s.
+        for v in [0.0, 0.01, 0.02, 0.0226] {
+            assert!(P.phi(v) > 0.0 && P.phi(-v) > 0.0, "v = {v}");
+        }
+        for v in [0.0228, 0.03, 0.069, 1.0, 50.0] {
+            assert!(P.phi(v) < 0.0 && P.phi(-v) < 0.0, "v = {v}");
+        }
+        let root = 0.022695262696455176;
+        assert!(P.phi(root * (1.0 - 1e-9)) > 0.0 && P.phi(root * (1.0 + 1e-9)) < 0.0);
+    }
+
+    #[test]
+    fn bristle_rate_and_friction_torque_match_eqs_2_and_5() {
+        // v = 0.03 rad/s, z = 1 mrad: zdot = 0.03 - f(0.03)*1e-3, T_f = 86.4e-3 + 4.7*zdot.
+        let zdot = P.bristle_rate(0.03, 1e-3);
+        assert!(close(zdot, 5.198884118513276e-3, 1e-12));
+        assert!(close(P.friction_torque(0.03, 1e-3), 0.1108347553570124, 1e-13));
+        // At rest the bristles do not move and T_f is the spring force.
+        assert_eq!(P.bristle_rate(0.0, 1e-3), 0.0);
+        assert!(close(P.friction_torque(0.0, 1e-3), 0.0864, 1e-14));
+    }
+
+    #[test]
+    fn steady_state_matches_the_stribeck_curve() {
+        // 0.088 + 0.022/e + 0.05*0.056
+        assert!(close(P.steady_state_torque(0.056), 0.09889334770577173, 1e-14));
+        assert_eq!(P.steady_state_torque(-0.056), -P.steady_state_torque(0.056));
+        assert_eq!(P.steady_state_torque(0.0), 0.0);
+        // At z = z_ss the bristles are at rest and T_f = sigma0*z_ss.
+        for v in [-2.0, -0.01, 1e-4, 0.056, 3.0] {
+            let z = P.steady_state_deflection(v);
+            assert!(P.bristle_rate(v, z).abs() <= 1e-15 * v.abs().max(1e-3));
+            assert!(close(P.friction_torque(v, z) + P.viscous * v, P.steady_state_torque(v), 1e-12));
+        }
+    }
+
+    #[test]
+    fn doubled_leaves_g_unchanged_and_doubles_the_torques() {
+        let d = P.doubled();
+        assert_eq!(d.stribeck_velocity, P.stribeck_velocity);
+        assert_eq!(d.stribeck_exponent, P.stribeck_exponent);
+        for v in [0.0, 1e-3, -0.02, 0.056, 0.5, -10.0] {
+            assert!(close(d.g(v), P.g(v), 1e-15), "v = {v}");
+            assert!(close(d.f(v), P.f(v), 1e-15), "v = {v}");
+            assert!(close(d.phi(v), 2.0 * P.phi(v), 1e-13), "v = {v}");
+            assert!(close(d.friction_torque(v, 5e-4), 2.0 * P.friction_torque(v, 5e-4), 1e-13));
+            assert!(close(d.steady_state_torque(v), 2.0 * P.steady_state_torque(v), 1e-14));
+        }
+    }
+
+    #[test]
+    fn validate_names_the_offending_parameter() {
+        let names = ["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"];
+        assert!(P.validate(names).is_ok());
+        let error = LuGreParams { stiffness: -1.0, ..P }.validate(names).unwrap_err();
+        assert!(error.contains("sigma0"), "{error}");
+        let error = LuGreParams { stiction: 0.05, ..P }.validate(names).unwrap_err();
+        assert!(error.contains("T_s") && error.contains("T_c"), "{error}");
+        let error = LuGreParams { stribeck_velocity: f64::NAN, ..P }.validate(names).unwrap_err();
+        assert!(error.contains("qdot_s"), "{error}");
+    }
+}

@@ -1,6 +1,7 @@
 //! Ball-screw shaft dynamics with LuGre friction, eqs. 1-5 of the paper:
 //! `J*qddot + sigma2*qdot + T_f = u + T_load`, `zdot = qdot - |qdot|/g(qdot)*z`.
 
+use crate::integrator::OdeSystem;
 use crate::lugre::LuGreParams;
 
 /// State of the shaft: position q (rad), velocity qdot (rad/s), bristle deflection z (rad).
@@ -42,9 +43,87 @@ impl BallScrew {
         [v, acceleration, zdot]
     }
 
+    /// Absolute error scale for [`Dopri5`](crate::integrator::Dopri5) on [q, qdot, z]; the error of
+    /// component i is held below `tolerance*(scale[i] + |x_i|)`.
+    ///
+    /// `[1 rad, qdot_s, T_s/sigma0]`: q relative to its size (|q| <~ 1 rad on the paper's
+    /// reference); qdot and z at the size they have near stick, where the friction transitions that
+    /// decide q happen (z never exceeds T_s/sigma0 in magnitude for long). At tolerance 1e-10 this
+    /// keeps q within ~1e-10 rad of a 1 µs RK4 reference over 20 s on the paper profiles, at ~8
+    /// evaluations per 4 ms call (tests/plant_accuracy.rs); a 1 rad/s velocity scale saves under
+    /// 2 % of the work and costs a 5x larger error.
+    pub fn state_scale(&self) -> [f64; 3] {
+        let p = &self.friction;
+        [1.0, p.stribeck_velocity, p.stiction / p.stiffness]
+    }
+
     /// Friction torque T_f at a state (eq. 5).
     #[inline]
     pub fn friction_torque(&self, state: &ShaftState) -> f64 {
         self.friction.friction_torque(state.velocity, state.bristle_deflection)
+    }
+}
+
+/// The shaft under a torque held constant over an integration call: the [`OdeSystem`] that the
+/// plant FMU integrates between communication points.
+#[derive(Clone, Copy, Debug)]
+pub struct DrivenShaft<'a> {
+    pub plant: &'a BallScrew,
+    /// Total applied torque `u + T_load` (N.m).
+    pub applied_torque: f64,
+}
+
+impl OdeSystem<3> for DrivenShaft<'_> {
+    #[inline]
+    fn derivative(&self, x: &[f64; 3]) -> [f64; 3] {
+        self.plant.derivative(x, self.applied_torque)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derivative_matches_eqs_1_and_2() {
+        let plant = BallScrew::PAPER;
+        let x = [0.1, 0.03, 1e-3];
+        let [qdot, qddot, zdot] = plant.derivative(&x, 0.2);
+        assert_eq!(qdot, 0.03);
+        // zdot = 0.03 - f(0.03)*1e-3 and T_f = 0.1108347553570124 (hand values, see lugre.rs);
+        // J*qddot = u - sigma2*qdot - T_f.
+        assert!((zdot - 5.198884118513276e-3).abs() < 1e-16);
+        let expected = (0.2 - 0.05 * 0.03 - 0.1108347553570124) / 0.246;
+        assert!((qddot - expected).abs() < 1e-14, "{qddot} vs {expected}");
+        // The position does not enter the dynamics.
+        assert_eq!(plant.derivative(&[-7.0, 0.03, 1e-3], 0.2), [qdot, qddot, zdot]);
+    }
+
+    #[test]
+    fn at_rest_the_bristles_hold_the_torque() {
+        let plant = BallScrew::PAPER;
+        // With z = u/sigma0 at rest every derivative vanishes (sticking equilibrium).
+        let u = 0.1;
+        let d = plant.derivative(&[0.0, 0.0, u / 86.4], u);
+        assert_eq!(d[0], 0.0);
+        assert!(d[1].abs() < 1e-15 && d[2] == 0.0, "{d:?}");
+        // From a relaxed rest the torque accelerates the inertia.
+        assert_eq!(plant.derivative(&[0.0; 3], u), [0.0, u / 0.246, 0.0]);
+    }
+
+    #[test]
+    fn driven_shaft_is_the_plant_under_a_held_torque() {
+        let plant = BallScrew { friction: LuGreParams::PAPER.doubled(), ..BallScrew::PAPER };
+        let shaft = DrivenShaft { plant: &plant, applied_torque: -0.3 };
+        let x = [0.2, -0.04, -2e-3];
+        assert_eq!(shaft.derivative(&x), plant.derivative(&x, -0.3));
+    }
+
+    #[test]
+    fn state_scale_of_the_paper_set() {
+        assert_eq!(BallScrew::PAPER.state_scale(), [1.0, 0.056, 0.11 / 86.4]);
+        let state = ShaftState { position: 0.1, velocity: 0.03, bristle_deflection: 1e-3 };
+        assert_eq!(ShaftState::from_array(state.to_array()), state);
+        assert!((BallScrew::PAPER.friction_torque(&state) - 0.1108347553570124).abs() < 1e-15);
     }
 }
