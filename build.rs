@@ -19,7 +19,12 @@ fn main() {
     println!("cargo:rerun-if-changed=src/models");
     println!("cargo:rerun-if-changed=build");
     let out_dir = std::path::PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
-    for info in [&lugre_ball_screw::INFO, &friction_controller::INFO] {
+    for info in [
+        &lugre_ball_screw::INFO,
+        &friction_controller::INFO,
+        &lugre_ball_screw::INERT_INFO,
+        &friction_controller::INERT_INFO,
+    ] {
         let rendered = model_description::render(info);
         let id = info.model_identifier;
         std::fs::write(out_dir.join(format!("{id}.xml")), &rendered.xml).expect("write xml");

@@ -1,12 +1,14 @@
 //! `cargo run --release --bin package`: builds the FMU binaries (release) and
 //! writes dist/<modelIdentifier>.fmu, plus a copy of each generated
 //! modelDescription.xml under modelDescription/ for reading on the web.
+//! The inert FMUs (benchmark floor) go to dist/bench/.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use frictionfmu::model::Model;
+use frictionfmu::models::inert::{InertController, InertPlant};
 use frictionfmu::models::{FrictionController, LuGreBallScrew};
 
 struct Fmu {
@@ -14,10 +16,12 @@ struct Fmu {
     /// The cdylib crate under fmus/ that exports this model.
     crate_name: &'static str,
     model_description: &'static str,
+    /// Shipped FMU (dist/) or benchmark floor (dist/bench/).
+    shipped: bool,
 }
 
-fn fmu<M: Model>(crate_name: &'static str) -> Fmu {
-    Fmu { identifier: M::INFO.model_identifier, crate_name, model_description: M::MODEL_DESCRIPTION }
+fn fmu<M: Model>(crate_name: &'static str, shipped: bool) -> Fmu {
+    Fmu { identifier: M::INFO.model_identifier, crate_name, model_description: M::MODEL_DESCRIPTION, shipped }
 }
 
 fn main() {
@@ -28,7 +32,12 @@ fn main() {
 }
 
 fn run() -> Result<(), String> {
-    let fmus = [fmu::<LuGreBallScrew>("lugre_ball_screw_fmu"), fmu::<FrictionController>("friction_controller_fmu")];
+    let fmus = [
+        fmu::<LuGreBallScrew>("lugre_ball_screw_fmu", true),
+        fmu::<FrictionController>("friction_controller_fmu", true),
+        fmu::<InertPlant>("inert_plant_fmu", false),
+        fmu::<InertController>("inert_controller_fmu", false),
+    ];
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut build = Command::new(cargo);
@@ -43,15 +52,17 @@ fn run() -> Result<(), String> {
     // The binaries sit next to this program: target/release/.
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let release_dir = exe.parent().ok_or("no target directory")?;
-    let dist = root.join("dist");
-    std::fs::create_dir_all(&dist).map_err(|e| format!("{}: {e}", dist.display()))?;
     std::fs::create_dir_all(root.join("modelDescription")).map_err(|e| e.to_string())?;
     for f in &fmus {
         let library = release_dir.join(format!("lib{}.so", f.identifier));
+        let dist = if f.shipped { root.join("dist") } else { root.join("dist").join("bench") };
+        std::fs::create_dir_all(&dist).map_err(|e| format!("{}: {e}", dist.display()))?;
         let path = dist.join(format!("{}.fmu", f.identifier));
         write_fmu(&path, f, &library)?;
-        let copy = root.join("modelDescription").join(format!("{}.xml", f.identifier));
-        std::fs::write(&copy, f.model_description).map_err(|e| format!("{}: {e}", copy.display()))?;
+        if f.shipped {
+            let copy = root.join("modelDescription").join(format!("{}.xml", f.identifier));
+            std::fs::write(&copy, f.model_description).map_err(|e| format!("{}: {e}", copy.display()))?;
+        }
         println!("wrote {} ({} bytes)", path.display(), std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0));
     }
     Ok(())

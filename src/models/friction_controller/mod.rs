@@ -8,7 +8,7 @@
 
 mod variables;
 
-pub use variables::{Var, INFO, VARIABLES};
+pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 
 use crate::control::controller::{ControlOutput, ControllerParams, FrictionController as Controller};
 use crate::control::reference::ReferenceSample;

@@ -103,3 +103,11 @@ pub const INFO: ModelInfo = ModelInfo {
     description: "Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)",
     variables: VARIABLES,
 };
+
+/// The controller's interface on a model that does nothing: the floor of a master's call overhead.
+pub const INERT_INFO: ModelInfo = ModelInfo {
+    model_identifier: "InertController",
+    model_name: "InertController",
+    description: "FrictionController's variables on a model that computes nothing (benchmark floor)",
+    variables: VARIABLES,
+};

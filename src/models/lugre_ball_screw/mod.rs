@@ -2,7 +2,7 @@
 
 mod variables;
 
-pub use variables::{Var, INFO, VARIABLES};
+pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 
 use crate::integrator::{Dopri5, IntegrationError};
 use crate::lugre::LuGreParams;

@@ -53,3 +53,11 @@ pub const INFO: ModelInfo = ModelInfo {
     description: "Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)",
     variables: VARIABLES,
 };
+
+/// The plant's interface on a model that does nothing: the floor of a master's call overhead.
+pub const INERT_INFO: ModelInfo = ModelInfo {
+    model_identifier: "InertPlant",
+    model_name: "InertPlant",
+    description: "LuGreBallScrew's variables on a model that computes nothing (benchmark floor)",
+    variables: VARIABLES,
+};

@@ -1,0 +1,4 @@
+//! The binary of InertController.fmu: the FMI 2.0 glue over a model that computes nothing.
+#![allow(non_snake_case)]
+use frictionfmu::models::inert::InertController;
+frictionfmu::export_fmi2!(InertController);
