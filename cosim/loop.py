@@ -45,7 +45,7 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
     plant = Slave(plant_fmu, "plant", {**case_parameters(case), **(plant_values or {})}, stop_time=stop)
     ctrl = Slave(controller_fmu, "controller", {"mode": mode, **(controller_values or {})}, stop_time=stop)
     try:
-        n = int(round(stop / step))
+        n = int(np.floor(stop / step + 1e-9))
         plant_out = plant.reals(plant_outputs)
         ctrl_out = ctrl.reals(controller_outputs)
         ctrl_in = ctrl.reals(["q", "qdot"])

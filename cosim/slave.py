@@ -11,6 +11,7 @@ from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2StepFinishedTYPE
+from fmpy.logging import addLoggerProxy
 
 
 @lru_cache(maxsize=None)
@@ -40,6 +41,9 @@ class Slave:
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(0)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(0)
         callbacks.stepFinished = fmi2StepFinishedTYPE(0)
+        # ctypes cannot read the variadic arguments: fmpy's native proxy formats
+        # "%s" + text before calling `log`.
+        addLoggerProxy(ctypes.byref(callbacks))
         self._callbacks = callbacks
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=directory,
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)

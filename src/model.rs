@@ -38,7 +38,8 @@ pub trait Model: Sized + Send + 'static {
     fn new(values: &[f64], start_time: f64) -> Result<Self, String>;
 
     /// Writes the outputs at the current instant into `values` (inputs are current).
-    fn calculate_outputs(&mut self, values: &mut [f64]);
+    /// An error names an output that would not be finite; nothing is then served.
+    fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String>;
 
     /// Advances the internal state from `time` by `step` with the inputs in `values` held.
     fn do_step(&mut self, values: &[f64], time: f64, step: f64, warn: &mut dyn Warn) -> Result<(), StepError>;

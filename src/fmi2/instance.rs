@@ -183,20 +183,20 @@ impl<M: Model> Instance<M> {
         if !self.outputs_stale {
             return Ok(());
         }
-        match &mut self.model {
+        let calculated = match &mut self.model {
             Some(model) => model.calculate_outputs(&mut self.values),
-            None => {
-                // Initialization mode: outputs follow from the parameters set so far.
-                match M::new(&self.values, self.start_time) {
-                    Ok(mut model) => model.calculate_outputs(&mut self.values),
-                    Err(message) => {
-                        return Err(self.error(&format!("{function}: outputs cannot be calculated yet: {message}")))
-                    }
-                }
+            // Initialization mode: outputs follow from the parameters set so far.
+            None => M::new(&self.values, self.start_time)
+                .map_err(|message| format!("outputs cannot be calculated yet: {message}"))
+                .and_then(|mut model| model.calculate_outputs(&mut self.values)),
+        };
+        match calculated {
+            Ok(()) => {
+                self.outputs_stale = false;
+                Ok(())
             }
+            Err(message) => Err(self.error(&format!("{function}: {message}"))),
         }
-        self.outputs_stale = false;
-        Ok(())
     }
 
     /// Reads values of one type; writes `out` only when every reference is valid.

@@ -15,7 +15,9 @@ macro_rules! inert_model {
             fn new(_values: &[f64], _start_time: f64) -> Result<Self, String> {
                 Ok($name)
             }
-            fn calculate_outputs(&mut self, _values: &mut [f64]) {}
+            fn calculate_outputs(&mut self, _values: &mut [f64]) -> Result<(), String> {
+                Ok(())
+            }
             fn do_step(&mut self, _values: &[f64], _time: f64, _step: f64, _warn: &mut dyn Warn) -> Result<(), StepError> {
                 Ok(())
             }

@@ -120,23 +120,39 @@ impl Model for FrictionController {
         Ok(FrictionController { controller, start_time, next_sample: 0, time: start_time, held: None })
     }
 
-    fn calculate_outputs(&mut self, values: &mut [f64]) {
+    fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
         let output = match (self.sample_due_now(), self.held) {
             (false, Some(held)) => held,
-            // At a sample instant (or before the first sample): the law from the inputs now.
+            // At a sample instant (or before the first sample): the law from the inputs now,
+            // at the sample's own time so that doStep's evaluation gives the same bits.
             _ => {
                 let x = inputs(values);
-                self.controller.control(self.time, x.q, x.qdot, &x.external)
+                self.controller.control(self.sample_time(self.next_sample), x.q, x.qdot, &x.external)
             }
         };
-        values[Var::u.index()] = output.u;
-        values[Var::q_d.index()] = output.q_d;
-        values[Var::e.index()] = output.e;
-        values[Var::s.index()] = output.s;
-        values[Var::z_hat.index()] = output.z_hat;
-        values[Var::T_z_hat.index()] = output.t_z_hat;
-        values[Var::T_d_hat.index()] = output.t_d_hat;
-        values[Var::U_hat.index()] = output.u_hat;
+        let served = [
+            (Var::u, output.u),
+            (Var::q_d, output.q_d),
+            (Var::e, output.e),
+            (Var::s, output.s),
+            (Var::z_hat, output.z_hat),
+            (Var::T_z_hat, output.t_z_hat),
+            (Var::T_d_hat, output.t_d_hat),
+            (Var::U_hat, output.u_hat),
+        ];
+        if let Some((var, value)) = served.iter().find(|(_, value)| !value.is_finite()) {
+            return Err(format!(
+                "output {} = {value} at t = {} is not finite (inputs q = {}, qdot = {})",
+                VARIABLES[var.index()].name,
+                self.time,
+                values[Var::q.index()],
+                values[Var::qdot.index()]
+            ));
+        }
+        for (var, value) in served {
+            values[var.index()] = value;
+        }
+        Ok(())
     }
 
     fn do_step(&mut self, values: &[f64], time: f64, step: f64, warn: &mut dyn Warn) -> Result<(), StepError> {

@@ -70,12 +70,14 @@ impl Model for LuGreBallScrew {
         Ok(LuGreBallScrew { integrator: Dopri5::new(tolerance, plant.state_scale()), plant, state, encoder_counts })
     }
 
-    fn calculate_outputs(&mut self, values: &mut [f64]) {
+    fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
         values[Var::q.index()] = self.state.position;
         values[Var::qdot.index()] = self.state.velocity;
         values[Var::z.index()] = self.state.bristle_deflection;
         values[Var::T_f.index()] = self.plant.friction_torque(&self.state);
         values[Var::q_meas.index()] = self.measured_position();
+        // The integrator refuses non-finite states, so the outputs are finite.
+        Ok(())
     }
 
     fn do_step(&mut self, values: &[f64], time: f64, step: f64, _warn: &mut dyn Warn) -> Result<(), StepError> {
