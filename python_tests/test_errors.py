@@ -1,0 +1,210 @@
+"""Invalid parameters and inputs, calls in the wrong state, and '%' in logged text."""
+import math
+import re
+from ctypes import c_char_p, c_double
+
+import numpy as np
+import pytest
+
+import fmu_helpers as H
+
+NAN, INF = float("nan"), float("inf")
+REAL_PARAMS = ["J", "sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent",
+               "q0", "qdot0", "z0", "integrator_tolerance"]
+
+BAD_VALUES = [("J", 0.0), ("J", -1.0), ("sigma0", 0.0), ("sigma1", -1.0), ("sigma2", -0.1),
+              ("T_c", 0.0), ("T_s", 0.05), ("qdot_s", 0.0), ("stribeck_exponent", 0.0),
+              ("encoder_counts", -1), ("integrator_tolerance", 0.0), ("integrator_tolerance", 1e-2)]
+BAD_VALUES += [(p, v) for p in REAL_PARAMS for v in (NAN, INF, -INF)]
+
+
+def names_value(message, value):
+    low = message.lower()
+    return any(form.lower() in low for form in H.isclose_text(value))
+
+
+def names_parameter(message, name):
+    return re.search(rf"(?<![A-Za-z0-9_]){re.escape(name)}(?![A-Za-z0-9_])", message) is not None
+
+
+def _set(slave, v, value):
+    if v.type == "Integer":
+        return H.raw_set_integer(slave, [v.valueReference], [value])
+    return H.raw_set_real(slave, [v.valueReference], [value])
+
+
+@pytest.mark.parametrize("name,value", BAD_VALUES, ids=[f"{n}={v}" for n, v in BAD_VALUES])
+def test_bad_parameter_is_refused_with_message_then_recovers(unzipdir, md, name, value):
+    """A bad value gives fmi2Error with a message naming the parameter and the value, either at
+    fmi2ExitInitializationMode (range checks) or already at fmi2SetReal/Integer (the FMU refuses
+    non-finite values there and keeps the old value). After the error, a valid value makes
+    fmi2ExitInitializationMode succeed and the plant steps."""
+    v = H.variables(md)[name]
+    s = H.new_slave(unzipdir, md)
+    try:
+        status_set = _set(s, v, value)
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        if status_set == H.OK:
+            status_exit = H.raw(s, "fmi2ExitInitializationMode")
+            where = "fmi2ExitInitializationMode"
+            assert status_exit == H.ERROR, f"exitInitializationMode with {name} = {value}: status {status_exit}"
+        else:
+            where = "fmi2Set" + v.type
+            assert status_set == H.ERROR, f"set {name} = {value}: status {status_set}"
+            # refused: the old (start) value is kept
+            read = (H.raw_get_integer if v.type == "Integer" else H.raw_get_real)(s, [v.valueReference])
+            assert read == (H.OK, [int(v.start) if v.type == "Integer" else float(v.start)]), read
+        errors = s.log.errors()
+        assert any(names_parameter(m, name) and names_value(m, value) for m in errors), \
+            f"no error naming {name} and {value}: {s.log.dump()}"
+        print(f"{name} = {value}: refused at {where}: {errors[0]}")
+        # a valid value, then exitInitializationMode (again) succeeds and the plant steps
+        start = int(v.start) if v.type == "Integer" else float(v.start)
+        assert _set(s, v, start) == H.OK, s.log.dump()
+        assert H.raw(s, "fmi2ExitInitializationMode") == H.OK, s.log.dump()
+        assert H.raw_do_step(s, 0.0, 0.004) == H.OK, s.log.dump()
+    finally:
+        H.close(s)
+
+
+@pytest.mark.parametrize("name", ["u", "T_load"])
+@pytest.mark.parametrize("value", [NAN, INF, -INF], ids=["nan", "inf", "-inf"])
+def test_non_finite_input_is_an_error_and_state_stays_finite(unzipdir, md, name, value):
+    vs = H.variables(md)
+    vr_q = [vs[n].valueReference for n in ("q", "qdot", "z")]
+    s = H.initialized_slave(unzipdir, md)
+    try:
+        h = 0.004
+        t = 0.0
+        s.setReal([vs["u"].valueReference], [0.3])
+        for k in range(50):
+            s.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            t = (k + 1) * h
+        before = s.getReal(vr_q)
+        assert before[0] > 0
+        s.log.clear()
+        status_set = H.raw_set_real(s, [vs[name].valueReference], [value])
+        status_step = H.raw_do_step(s, t, h) if status_set == H.OK else None
+        first_bad = status_set if status_set != H.OK else status_step
+        print(f"{name} = {value}: fmi2SetReal -> {status_set}, fmi2DoStep -> {status_step}; {s.log.errors()}")
+        assert first_bad == H.ERROR, f"set -> {status_set}, doStep -> {status_step}"
+        assert any(names_parameter(m, name) for m in s.log.errors()), s.log.dump()
+        status, after = H.raw_get_real(s, vr_q)
+        assert status == H.OK and all(math.isfinite(x) for x in after), (status, after)
+        assert after == before, "the state changed on a failed call"
+    finally:
+        s.freeInstance()
+
+
+# ---------------------------------------------------------------- calls in the wrong state
+def _setup(s, t=0.0):
+    return H.raw(s, "fmi2SetupExperiment", 0, c_double(0.0), c_double(t), 0, c_double(0.0))
+
+
+def _init(s):
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+
+
+def _stepped(s):
+    _init(s)
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.004)
+
+
+def _terminated(s):
+    _stepped(s)
+    s.terminate()
+
+
+def _in_init(s):
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+
+
+WRONG_STATE = {
+    "doStep before init": (lambda s: None, lambda s: H.raw_do_step(s, 0.0, 0.004)),
+    "doStep in initialization mode": (_in_init, lambda s: H.raw_do_step(s, 0.0, 0.004)),
+    "exitInitializationMode twice": (_init, lambda s: H.raw(s, "fmi2ExitInitializationMode")),
+    "exitInitializationMode before enter": (lambda s: _setup(s), lambda s: H.raw(s, "fmi2ExitInitializationMode")),
+    "enterInitializationMode twice": (_in_init, lambda s: H.raw(s, "fmi2EnterInitializationMode")),
+    "setupExperiment in initialization mode": (_in_init, _setup),
+    "setupExperiment after init": (_init, _setup),
+    "set fixed parameter J after init": (_init, lambda s: H.raw_set_real(s, [7], [0.3])),
+    "set fixed parameter encoder_counts after init": (_init, lambda s: H.raw_set_integer(s, [18], [100])),
+    "doStep h = 0": (_init, lambda s: H.raw_do_step(s, 0.0, 0.0)),
+    "doStep h < 0": (_init, lambda s: H.raw_do_step(s, 0.0, -0.004)),
+    "doStep h = nan": (_init, lambda s: H.raw_do_step(s, 0.0, NAN)),
+    "doStep at a past time": (_stepped, lambda s: H.raw_do_step(s, 0.0, 0.004)),
+    "doStep at a future time": (_stepped, lambda s: H.raw_do_step(s, 0.008, 0.004)),
+    "doStep after terminate": (_terminated, lambda s: H.raw_do_step(s, 0.004, 0.004)),
+}
+
+
+@pytest.mark.parametrize("case", sorted(WRONG_STATE))
+def test_wrong_state_call_is_an_error(unzipdir, md, case):
+    prepare, call = WRONG_STATE[case]
+    vs = H.variables(md)
+    assert (vs["J"].valueReference, vs["encoder_counts"].valueReference) == (7, 18)
+    s = H.new_slave(unzipdir, md)
+    try:
+        prepare(s)
+        s.log.clear()
+        status = call(s)
+        print(f"{case}: status {status}; {s.log.errors()}")
+        assert status == H.ERROR, f"{case}: status {status}"
+        assert s.log.errors(), f"{case}: no error message"
+    finally:
+        s.freeInstance()
+
+
+def test_communication_point_rounding_is_accepted(unzipdir, md):
+    """A master that computes t = 0.1 + 0.2 differently (0.3 vs 0.30000000000000004) is not wrong."""
+    s = H.initialized_slave(unzipdir, md)
+    try:
+        assert H.raw_do_step(s, 0.0, 0.1) == H.OK
+        assert H.raw_do_step(s, 0.1, 0.2) == H.OK
+        assert 0.1 + 0.2 != 0.3
+        assert H.raw_do_step(s, 0.3, 0.1) == H.OK, s.log.dump()
+    finally:
+        H.close(s)
+
+
+# ---------------------------------------------------------------- '%' in logged text
+TRICKY = "%s%s%n%d%%"
+
+
+def test_percent_in_instance_name_is_logged_verbatim(unzipdir, md):
+    s = H.new_slave(unzipdir, md, name=TRICKY, logging_on=True)
+    try:
+        H.set_params(s, md, {"J": 0.0})
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        assert H.raw(s, "fmi2ExitInitializationMode") == H.ERROR
+        assert s.log.records and all(r[0] == TRICKY.encode() for r in s.log.records)
+        assert any(names_parameter(m, "J") for m in s.log.errors()), s.log.dump()
+    finally:
+        s.freeInstance()
+
+
+def test_percent_in_guid_is_logged_verbatim(unzipdir, md):
+    capture = H.LogCapture()
+    bad_guid = "{" + TRICKY + "}"
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        H.new_slave(unzipdir, md, guid=bad_guid, capture=capture)
+    assert any(bad_guid in m for m in capture.errors()), capture.dump()
+
+
+def test_percent_in_log_category_is_logged_verbatim(unzipdir, md):
+    s = H.new_slave(unzipdir, md)
+    try:
+        category = "log" + TRICKY
+        categories = (c_char_p * 1)(category.encode())
+        status = H.raw(s, "fmi2SetDebugLogging", 1, 1, categories)
+        assert status == H.ERROR
+        assert any(category in m for m in s.log.errors()), s.log.dump()
+        # known categories are accepted
+        s.setDebugLogging(True, ["logEvents", "logAll"])
+    finally:
+        s.freeInstance()
