@@ -116,8 +116,8 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
                     ("canRunAsynchronuously", "false"),
                     ("canBeInstantiatedOnlyOncePerProcess", "false"),
                     ("canNotUseMemoryManagementFunctions", "true"),
-                    ("canGetAndSetFMUstate", "false"),
-                    ("canSerializeFMUstate", "false"),
+                    ("canGetAndSetFMUstate", "true"),
+                    ("canSerializeFMUstate", "true"),
                     ("providesDirectionalDerivative", "false"),
                 ])
                 .write_empty()?;

@@ -42,8 +42,16 @@ impl core::fmt::Display for IntegrationError {
 
 impl std::error::Error for IntegrationError {}
 
+/// The integrator's state between calls (see [`Dopri5::memory`]).
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
+pub struct StepMemory {
+    pub suggested_step: Option<f64>,
+    pub previous_error: f64,
+    pub stats: StepStats,
+}
+
 /// Cumulative work counters (for benchmarks and tests).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StepStats {
     /// Sub-steps whose error estimate met the tolerance.
     pub accepted_steps: u64,
@@ -160,6 +168,28 @@ impl<const N: usize> Dopri5<N> {
     pub fn reset(&mut self) {
         self.suggested_step = None;
         self.previous_error = 1e-4;
+    }
+
+    /// What carries over from one call to the next; with it restored, a continuation is
+    /// bit-identical to an uninterrupted run (FMU state save/restore).
+    pub fn memory(&self) -> StepMemory {
+        StepMemory { suggested_step: self.suggested_step, previous_error: self.previous_error, stats: self.stats }
+    }
+
+    /// Restores [`memory`](Self::memory); refuses values the step controller could not have made.
+    pub fn set_memory(&mut self, memory: StepMemory) -> Result<(), String> {
+        if let Some(h) = memory.suggested_step {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(format!("integrator suggested step {h} must be finite and > 0"));
+            }
+        }
+        if !(memory.previous_error.is_finite() && memory.previous_error > 0.0) {
+            return Err(format!("integrator error memory {} must be finite and > 0", memory.previous_error));
+        }
+        self.suggested_step = memory.suggested_step;
+        self.previous_error = memory.previous_error;
+        self.stats = memory.stats;
+        Ok(())
     }
 
     /// Advance x by exactly `h` (> 0) with adaptive sub-steps. The suggested step is kept across

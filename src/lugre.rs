@@ -5,7 +5,7 @@
 
 /// Parameters of the LuGre model. Units as for a rotary joint; the same
 /// equations hold for a translational contact (N, m).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct LuGreParams {
     /// Bristle stiffness sigma0 (N.m/rad).
     pub stiffness: f64,

@@ -5,7 +5,7 @@ use crate::integrator::OdeSystem;
 use crate::lugre::LuGreParams;
 
 /// State of the shaft: position q (rad), velocity qdot (rad/s), bristle deflection z (rad).
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Default)]
 pub struct ShaftState {
     pub position: f64,
     pub velocity: f64,
@@ -22,7 +22,7 @@ impl ShaftState {
 }
 
 /// The mechanical plant: inertia and friction.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct BallScrew {
     /// J (kg.m2).
     pub inertia: f64,

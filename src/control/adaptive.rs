@@ -12,7 +12,7 @@
 use super::sliding_surface::integration_allowed;
 
 /// `U_hat` and its gain eta.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct ApproximationErrorEstimator {
     /// eta (N.m/rad), the adaptation gain of eq. 41.
     pub eta: f64,

@@ -40,7 +40,7 @@ pub const NOMINAL_FRICTION_NAMES: [&str; 7] =
 
 /// Parameters of the controller; field names follow INTERFACE.md (FrictionController), and
 /// [`Default`] gives its defaults.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct ControllerParams {
     /// 0 = SMC, 1 = SOB, 2 = SOB+RFNR ([`Mode`]).
     pub mode: i32,
@@ -161,7 +161,7 @@ impl ControllerParams {
 }
 
 /// The controller outputs at one instant (names as in INTERFACE.md, plus a few diagnostics).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControlOutput {
     /// Torque command, saturated to +-u_max (N.m).
     pub u: f64,
@@ -201,7 +201,7 @@ struct Evaluation {
 }
 
 /// The sampled controller. Plain data (`Copy`), no heap.
-#[derive(Clone, Copy, Debug)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug)]
 pub struct FrictionController {
     params: ControllerParams,
     mode: Mode,
@@ -326,6 +326,19 @@ impl FrictionController {
 
     /// The law at time `t` for the measured position `q` (rad) and velocity `qdot` (rad/s), with
     /// `external` used as the reference when `reference = 0`. Does not change any state.
+    /// Names the first internal state that is not finite.
+    pub fn check_finite(&self) -> Result<(), &'static str> {
+        if !self.surface.error_integral().is_finite() {
+            Err("integral of e")
+        } else if !self.observer.auxiliary().is_finite() {
+            Err("observer state w")
+        } else if !self.approximation.estimate().is_finite() {
+            Err("U_hat")
+        } else {
+            self.rfnn.check_finite()
+        }
+    }
+
     #[inline]
     pub fn control(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> ControlOutput {
         self.evaluate(t, q, qdot, external).output
@@ -388,16 +401,7 @@ impl FrictionController {
             let learn = integration_allowed(out.u_unsaturated, u_max, delta);
             next.rfnn.end_sample(&ev.rfnn_pass, delta, h, learn);
         }
-        let failed = if !next.surface.error_integral().is_finite() {
-            Some("integral of e")
-        } else if !next.observer.auxiliary().is_finite() {
-            Some("observer state w")
-        } else if !next.approximation.estimate().is_finite() {
-            Some("U_hat")
-        } else {
-            next.rfnn.check_finite().err()
-        };
-        if let Some(state) = failed {
+        if let Err(state) = next.check_finite() {
             return Err(format!(
                 "controller state {state} became non-finite at t = {t} (q = {}, qdot = {}, u = {})",
                 ev.position,

@@ -19,7 +19,7 @@ use super::sliding_surface::TrackingError;
 use crate::plant::BallScrew;
 
 /// Which law the controller applies (interface parameter `mode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
     /// 0: sliding mode control, eq. 11 without the friction term.
     Smc = 0,
@@ -56,7 +56,7 @@ impl Mode {
 }
 
 /// Sliding-mode gains: c1 (1/s), c2 (1/s^2) of eq. 9 and beta (N.m.s/rad) of eq. 11.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct SlidingModeGains {
     pub c1: f64,
     pub c2: f64,

@@ -59,7 +59,7 @@ pub struct ObserverInputs {
 }
 
 /// The observer of eqs. 37-38 with its auxiliary state w.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct FrictionStateObserver {
     inertia: f64,
     stiffness: f64,

@@ -30,7 +30,7 @@ pub struct ReferenceSample {
 }
 
 /// Where the controller takes its reference from (interface parameter `reference`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ReferenceSource {
     /// 0: the inputs q_ref, qdot_ref, qddot_ref.
     External = 0,

@@ -76,7 +76,7 @@ impl SplitMix64 {
 }
 
 /// The output-layer error signal delta of the learning law.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum LearningSignal {
     /// delta = e, gradient descent on E = e^2/2 (eq. 29). The default.
     #[default]
@@ -86,7 +86,7 @@ pub enum LearningSignal {
 }
 
 /// Learning rates per second; a sample multiplies them by the sample period.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct LearningRates {
     /// lr_w, output weights (interface `rfnn_lr_w`).
     pub output_weight: f64,
@@ -99,7 +99,7 @@ pub struct LearningRates {
 }
 
 /// Input normalisation and learning settings.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct RfnnConfig {
     /// e_scale (rad): x_1 = e/e_scale.
     pub error_scale: f64,
@@ -132,7 +132,7 @@ pub struct RfnnGradient {
 }
 
 /// The 2-5-5-1 RFNN: trainable parameters and the recurrent memory O_i(N-1).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct Rfnn {
     /// w_k = w_ko^IV.
     pub output_weights: [f64; RULES],

@@ -46,7 +46,7 @@ pub fn integration_allowed(u_unsaturated: f64, u_max: f64, driving: f64) -> bool
 }
 
 /// The integral-type sliding surface of eq. 9 with its integral state.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct SlidingSurface {
     /// c1 (1/s).
     pub c1: f64,

@@ -74,28 +74,28 @@ macro_rules! export_fmi2 {
                 f::set_string::<M>(c, nvr)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2GetFMUstate(c: Fmi2Component, _state: *mut Fmi2FmuState) -> Fmi2Status {
-                f::unsupported::<M>(c, "fmi2GetFMUstate", state::FMU_STATE, "canGetAndSetFMUstate = false")
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+                f::get_fmu_state::<M>(c, state)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2SetFMUstate(c: Fmi2Component, _state: Fmi2FmuState) -> Fmi2Status {
-                f::unsupported::<M>(c, "fmi2SetFMUstate", state::FMU_STATE, "canGetAndSetFMUstate = false")
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
+                f::set_fmu_state::<M>(c, state)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, _state: *mut Fmi2FmuState) -> Fmi2Status {
-                f::unsupported::<M>(c, "fmi2FreeFMUstate", state::FMU_STATE, "canGetAndSetFMUstate = false")
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+                f::free_fmu_state::<M>(c, state)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, _state: Fmi2FmuState, _size: *mut usize) -> Fmi2Status {
-                f::unsupported::<M>(c, "fmi2SerializedFMUstateSize", state::FMU_STATE, "canSerializeFMUstate = false")
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, state: Fmi2FmuState, size: *mut usize) -> Fmi2Status {
+                f::serialized_fmu_state_size::<M>(c, state, size)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, _state: Fmi2FmuState, _bytes: *mut Fmi2Byte, _size: usize) -> Fmi2Status {
-                f::unsupported::<M>(c, "fmi2SerializeFMUstate", state::FMU_STATE, "canSerializeFMUstate = false")
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, state: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Fmi2Status {
+                f::serialize_fmu_state::<M>(c, state, bytes, size)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2DeSerializeFMUstate(c: Fmi2Component, _bytes: *const Fmi2Byte, _size: usize, _state: *mut Fmi2FmuState) -> Fmi2Status {
-                f::unsupported::<M>(c, "fmi2DeSerializeFMUstate", state::FMU_STATE, "canSerializeFMUstate = false")
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, state: *mut Fmi2FmuState) -> Fmi2Status {
+                f::deserialize_fmu_state::<M>(c, bytes, size, state)
             }
             #[no_mangle]
             pub extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, _unknown: *const u32, _n_unknown: usize,

@@ -5,6 +5,7 @@
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use super::fmu_state::{self, FmuState};
 use super::instance::Instance;
 use super::logger::Logger;
 use super::state::{self, State};
@@ -85,11 +86,11 @@ fn check_nvr(instance: &Instance<impl Model>, function: &str, nvr: usize) -> Res
 }
 
 pub fn get_types_platform() -> *const c_char {
-    b"default\0".as_ptr() as *const c_char
+    c"default".as_ptr()
 }
 
 pub fn get_version() -> *const c_char {
-    b"2.0\0".as_ptr() as *const c_char
+    c"2.0".as_ptr()
 }
 
 /// # Safety
@@ -388,4 +389,131 @@ pub fn get_string_status<M: Model>(c: Fmi2Component, kind: c_int) -> Fmi2Status 
 
 pub fn cancel_step<M: Model>(c: Fmi2Component) -> Fmi2Status {
     guarded::<M>(c, "fmi2CancelStep", state::CANCEL_STEP, |i| i.not_supported("fmi2CancelStep", "no asynchronous step"))
+}
+
+/// # Safety
+/// `state` null or valid for reading and writing one pointer.
+pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    guarded::<M>(c, "fmi2GetFMUstate", state::FMU_STATE, |instance| {
+        if state.is_null() {
+            return instance.not_supported("fmi2GetFMUstate", "FMUstate is NULL");
+        }
+        let snapshot = instance.snapshot();
+        // A non-NULL *FMUstate is an earlier state of ours to overwrite (FMI 2.0, 2.1.8).
+        match FmuState::<M>::from_raw(*state) {
+            Some(existing) => {
+                existing.snapshot = snapshot;
+                existing.serialized = None;
+            }
+            None if (*state).is_null() => *state = FmuState::<M>::new(snapshot).into_raw(),
+            None => return instance.not_supported("fmi2GetFMUstate", "*FMUstate is neither NULL nor a state of this FMU"),
+        }
+        Fmi2Status::Ok
+    })
+}
+
+/// # Safety
+/// `state` null or from this FMU's fmi2GetFMUstate / fmi2DeSerializeFMUstate.
+pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
+    guarded::<M>(c, "fmi2SetFMUstate", state::FMU_STATE, |instance| {
+        let Some(saved) = FmuState::<M>::from_raw(state) else {
+            return instance.not_supported("fmi2SetFMUstate", "FMUstate is NULL or not a state of this FMU");
+        };
+        match instance.restore(&saved.snapshot) {
+            Ok(()) => Fmi2Status::Ok,
+            Err(message) => instance.not_supported("fmi2SetFMUstate", &format!("{message}; the instance is unchanged")),
+        }
+    })
+}
+
+/// # Safety
+/// `state` null or valid for reading and writing one pointer.
+pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    guarded::<M>(c, "fmi2FreeFMUstate", state::FMU_STATE, |instance| {
+        if state.is_null() {
+            return instance.not_supported("fmi2FreeFMUstate", "FMUstate is NULL");
+        }
+        if (*state).is_null() {
+            return Fmi2Status::Ok;
+        }
+        if FmuState::<M>::from_raw(*state).is_none() {
+            return instance.not_supported("fmi2FreeFMUstate", "*FMUstate is not a state of this FMU");
+        }
+        FmuState::<M>::free_raw(*state);
+        *state = std::ptr::null_mut();
+        Fmi2Status::Ok
+    })
+}
+
+/// # Safety
+/// `state` as for set_fmu_state; `size` null or valid for one write.
+pub unsafe fn serialized_fmu_state_size<M: Model>(c: Fmi2Component, state: Fmi2FmuState, size: *mut usize) -> Fmi2Status {
+    guarded::<M>(c, "fmi2SerializedFMUstateSize", state::FMU_STATE, |instance| {
+        let Some(saved) = FmuState::<M>::from_raw(state) else {
+            return instance.not_supported("fmi2SerializedFMUstateSize", "FMUstate is NULL or not a state of this FMU");
+        };
+        if size.is_null() {
+            return instance.not_supported("fmi2SerializedFMUstateSize", "size is NULL");
+        }
+        match saved.serialized() {
+            Ok(bytes) => {
+                *size = bytes.len();
+                Fmi2Status::Ok
+            }
+            Err(message) => instance.not_supported("fmi2SerializedFMUstateSize", &message),
+        }
+    })
+}
+
+/// # Safety
+/// `bytes` valid for `size` writes.
+pub unsafe fn serialize_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Fmi2Status {
+    guarded::<M>(c, "fmi2SerializeFMUstate", state::FMU_STATE, |instance| {
+        let Some(saved) = FmuState::<M>::from_raw(state) else {
+            return instance.not_supported("fmi2SerializeFMUstate", "FMUstate is NULL or not a state of this FMU");
+        };
+        let serialized = match saved.serialized() {
+            Ok(b) => b,
+            Err(message) => return instance.not_supported("fmi2SerializeFMUstate", &message),
+        };
+        if size != serialized.len() {
+            return instance.not_supported(
+                "fmi2SerializeFMUstate",
+                &format!("size = {size}, but the state takes {} bytes (fmi2SerializedFMUstateSize)", serialized.len()),
+            );
+        }
+        let out = match slice_mut(instance, "fmi2SerializeFMUstate", "serializedState", bytes as *mut u8, size) {
+            Ok(out) => out,
+            Err(status) => return status,
+        };
+        out.copy_from_slice(serialized);
+        Fmi2Status::Ok
+    })
+}
+
+/// # Safety
+/// `bytes` valid for `size` reads; `state` null or valid for reading and writing one pointer.
+pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, state: *mut Fmi2FmuState) -> Fmi2Status {
+    guarded::<M>(c, "fmi2DeSerializeFMUstate", state::FMU_STATE, |instance| {
+        if state.is_null() {
+            return instance.not_supported("fmi2DeSerializeFMUstate", "FMUstate is NULL");
+        }
+        let input = match slice(instance, "fmi2DeSerializeFMUstate", "serializedState", bytes as *const u8, size) {
+            Ok(input) => input,
+            Err(status) => return status,
+        };
+        let snapshot = match fmu_state::deserialize::<M>(input) {
+            Ok(snapshot) => snapshot,
+            Err(message) => return instance.not_supported("fmi2DeSerializeFMUstate", &format!("invalid state: {message}")),
+        };
+        match FmuState::<M>::from_raw(*state) {
+            Some(existing) => {
+                existing.snapshot = snapshot;
+                existing.serialized = None;
+            }
+            None if (*state).is_null() => *state = FmuState::<M>::new(snapshot).into_raw(),
+            None => return instance.not_supported("fmi2DeSerializeFMUstate", "*FMUstate is neither NULL nor a state of this FMU"),
+        }
+        Fmi2Status::Ok
+    })
 }

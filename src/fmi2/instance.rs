@@ -2,6 +2,7 @@
 //! logger. Every operation here is safe Rust on slices; `functions.rs` turns
 //! the C arguments into slices.
 
+use super::fmu_state::Snapshot;
 use super::logger::Logger;
 use super::state::State;
 use super::types::Fmi2Status;
@@ -289,6 +290,55 @@ impl<M: Model> Instance<M> {
     /// Last successful communication point, for fmi2GetRealStatus(fmi2LastSuccessfulTime).
     pub fn last_successful_time(&self) -> f64 {
         self.time
+    }
+
+    /// Everything that determines the future, for fmi2GetFMUstate.
+    pub fn snapshot(&self) -> Snapshot<M::State> {
+        Snapshot {
+            fmi_state: self.state,
+            values: self.values.clone(),
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            time: self.time,
+            warned: self.warned,
+            model: self.model.as_ref().map(M::save_state),
+        }
+    }
+
+    /// fmi2SetFMUstate: all or nothing; on error the instance is unchanged.
+    pub fn restore(&mut self, snapshot: &Snapshot<M::State>) -> Result<(), String> {
+        let variables = M::INFO.variables;
+        if snapshot.values.len() != variables.len() {
+            return Err(format!("the state has {} values, the model {}", snapshot.values.len(), variables.len()));
+        }
+        for (v, x) in variables.iter().zip(&snapshot.values) {
+            let integral = v.var_type == VarType::Integer && (x.fract() != 0.0 || x.abs() > i32::MAX as f64);
+            if !x.is_finite() || integral {
+                return Err(format!("the state's value of {} = {x} is not a valid {:?}", v.name, v.var_type));
+            }
+        }
+        if !(snapshot.start_time.is_finite() && snapshot.time.is_finite()) {
+            return Err("the state's time is not finite".into());
+        }
+        let initialized = !matches!(snapshot.fmi_state, State::Instantiated | State::InitializationMode);
+        let model = match (&snapshot.model, initialized) {
+            (Some(saved), true) => {
+                let mut model = M::new(&snapshot.values, snapshot.start_time)?;
+                model.restore_state(saved)?;
+                Some(model)
+            }
+            (None, false) => None,
+            _ => return Err(format!("the state in {} does not fit its model data", snapshot.fmi_state.name())),
+        };
+        self.state = snapshot.fmi_state;
+        self.values.clone_from(&snapshot.values);
+        self.start_time = snapshot.start_time;
+        self.stop_time = snapshot.stop_time;
+        self.time = snapshot.time;
+        self.warned = snapshot.warned;
+        self.model = model;
+        self.outputs_stale = true;
+        Ok(())
     }
 
     pub fn not_supported(&self, function: &str, why: &str) -> Fmi2Status {

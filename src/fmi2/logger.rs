@@ -1,6 +1,6 @@
 //! Logging through the master's callback, by category, honouring fmi2SetDebugLogging.
 
-use std::ffi::{c_char, CString};
+use std::ffi::{CStr, CString};
 
 use super::types::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Fmi2Status};
 
@@ -16,12 +16,12 @@ pub enum Category {
 pub const CATEGORY_NAMES: [&str; 4] = ["logStatusError", "logStatusWarning", "logEvents", "logAll"];
 
 impl Category {
-    fn c_name(self) -> &'static [u8] {
+    fn c_name(self) -> &'static CStr {
         match self {
-            Category::StatusError => b"logStatusError\0",
-            Category::StatusWarning => b"logStatusWarning\0",
-            Category::Events => b"logEvents\0",
-            Category::All => b"logAll\0",
+            Category::StatusError => c"logStatusError",
+            Category::StatusWarning => c"logStatusWarning",
+            Category::Events => c"logEvents",
+            Category::All => c"logAll",
         }
     }
 }
@@ -79,8 +79,8 @@ impl Logger {
                 self.environment,
                 self.instance_name.as_ptr(),
                 status,
-                category.c_name().as_ptr() as *const c_char,
-                b"%s\0".as_ptr() as *const c_char,
+                category.c_name().as_ptr(),
+                c"%s".as_ptr(),
                 text.as_ptr(),
             );
         }

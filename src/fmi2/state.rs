@@ -1,7 +1,7 @@
 //! The FMI 2.0 Co-Simulation state machine (FMI 2.0.4, section 4.2.4): which
 //! function may be called in which state.
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum State {
     Instantiated = 1 << 0,
     InitializationMode = 1 << 1,

@@ -9,6 +9,7 @@ macro_rules! inert_model {
         pub struct $name;
 
         impl Model for $name {
+            type State = ();
             const INFO: ModelInfo = $info;
             crate::generated_description!($id);
 
@@ -19,6 +20,10 @@ macro_rules! inert_model {
                 Ok(())
             }
             fn do_step(&mut self, _values: &[f64], _time: f64, _step: f64, _warn: &mut dyn Warn) -> Result<(), StepError> {
+                Ok(())
+            }
+            fn save_state(&self) {}
+            fn restore_state(&mut self, _state: &()) -> Result<(), String> {
                 Ok(())
             }
         }

@@ -111,7 +111,17 @@ impl FrictionController {
     }
 }
 
+/// What evolves: the controller with its estimators and RFNN, the sample phase, the held outputs.
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug)]
+pub struct ControllerState {
+    controller: Controller,
+    next_sample: u64,
+    time: f64,
+    held: Option<ControlOutput>,
+}
+
 impl Model for FrictionController {
+    type State = ControllerState;
     const INFO: crate::variables::ModelInfo = INFO;
     crate::generated_description!("FrictionController");
 
@@ -181,6 +191,26 @@ impl Model for FrictionController {
         self.next_sample = next;
         self.held = held;
         self.time = end;
+        Ok(())
+    }
+
+    fn save_state(&self) -> ControllerState {
+        ControllerState { controller: self.controller, next_sample: self.next_sample, time: self.time, held: self.held }
+    }
+
+    fn restore_state(&mut self, state: &ControllerState) -> Result<(), String> {
+        // The parameters come from the variable values; the saved controller must agree.
+        if state.controller.params() != self.controller.params() {
+            return Err("the saved controller's parameters differ from the parameter values".into());
+        }
+        if !state.time.is_finite() {
+            return Err(format!("saved time {} is not finite", state.time));
+        }
+        state.controller.check_finite().map_err(|what| format!("saved {what} is not finite"))?;
+        self.controller = state.controller;
+        self.next_sample = state.next_sample;
+        self.time = state.time;
+        self.held = state.held;
         Ok(())
     }
 }

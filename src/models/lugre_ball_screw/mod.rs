@@ -4,7 +4,7 @@ mod variables;
 
 pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 
-use crate::integrator::{Dopri5, IntegrationError};
+use crate::integrator::{Dopri5, IntegrationError, StepMemory};
 use crate::lugre::LuGreParams;
 use crate::model::{Model, StepError, Warn};
 use crate::plant::{BallScrew, DrivenShaft, ShaftState};
@@ -33,7 +33,15 @@ impl LuGreBallScrew {
     }
 }
 
+/// What evolves: the shaft state and the integrator's step memory.
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
+pub struct PlantState {
+    shaft: ShaftState,
+    integrator: StepMemory,
+}
+
 impl Model for LuGreBallScrew {
+    type State = PlantState;
     const INFO: crate::variables::ModelInfo = INFO;
     crate::generated_description!("LuGreBallScrew");
 
@@ -95,6 +103,20 @@ impl Model for LuGreBallScrew {
             ))
         })?;
         self.state = ShaftState::from_array(x);
+        Ok(())
+    }
+
+    fn save_state(&self) -> PlantState {
+        PlantState { shaft: self.state, integrator: self.integrator.memory() }
+    }
+
+    fn restore_state(&mut self, state: &PlantState) -> Result<(), String> {
+        let shaft = state.shaft;
+        if !shaft.to_array().iter().all(|x| x.is_finite()) {
+            return Err(format!("shaft state {shaft:?} is not finite"));
+        }
+        self.integrator.set_memory(state.integrator)?;
+        self.state = shaft;
         Ok(())
     }
 }
