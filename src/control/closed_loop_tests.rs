@@ -208,7 +208,8 @@ fn non_finite_state_is_reported_and_state_kept() {
     let mut ctrl = FrictionController::new(ControllerParams::default()).unwrap();
     let before = format!("{:?}", ctrl);
     let err = ctrl.advance_sample(0.0, f64::NAN, 0.0, &ReferenceSample::default()).unwrap_err();
-    assert!(err.contains("integral of e") && err.contains("non-finite"), "{err}");
+    // A NaN measurement makes the law itself NaN: the error names the law, not a state.
+    assert!(err.contains("control law gave u = NaN"), "{err}");
     assert_eq!(format!("{:?}", ctrl), before);
     let err = ctrl.advance_sample(0.0, 0.0, f64::INFINITY, &ReferenceSample::default()).unwrap_err();
     assert!(err.contains("non-finite"), "{err}");

@@ -379,6 +379,13 @@ impl FrictionController {
         let h = self.params.sample_period;
         let u_max = self.params.u_max;
         let out = &ev.output;
+        if !(out.u.is_finite() && applied_torque.is_finite()) {
+            // Name the law, not the first state it would poison.
+            return Err(format!(
+                "the control law gave u = {:?} at t = {t:?} (q = {:?}, qdot = {:?}, q_d = {:?})",
+                out.u, ev.position, ev.velocity, out.q_d
+            ));
+        }
         let mut next = *self;
         next.surface.advance(&ev.error, h, out.u_unsaturated, u_max);
         next.observer.advance(&ObserverInputs {
@@ -403,7 +410,7 @@ impl FrictionController {
         }
         if let Err(state) = next.check_finite() {
             return Err(format!(
-                "controller state {state} became non-finite at t = {t} (q = {}, qdot = {}, u = {})",
+                "controller state {state} became non-finite at t = {t:?} (q = {:?}, qdot = {:?}, u = {:?})",
                 ev.position,
                 ev.velocity,
                 out.u

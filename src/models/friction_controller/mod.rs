@@ -152,7 +152,7 @@ impl Model for FrictionController {
         ];
         if let Some((var, value)) = served.iter().find(|(_, value)| !value.is_finite()) {
             return Err(format!(
-                "output {} = {value} at t = {} is not finite (inputs q = {}, qdot = {})",
+                "output {} = {value:?} at t = {:?} is not finite (inputs q = {:?}, qdot = {:?})",
                 VARIABLES[var.index()].name,
                 self.time,
                 values[Var::q.index()],
