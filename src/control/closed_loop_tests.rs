@@ -212,7 +212,11 @@ fn non_finite_state_is_reported_and_state_kept() {
     assert!(err.contains("control law gave u = NaN"), "{err}");
     assert_eq!(format!("{:?}", ctrl), before);
     let err = ctrl.advance_sample(0.0, 0.0, f64::INFINITY, &ReferenceSample::default()).unwrap_err();
-    assert!(err.contains("non-finite"), "{err}");
+    assert!(err.contains("not finite") || err.contains("gave u = NaN"), "{err}");
+    // Finite but huge measurements keep the law finite (saturated) and overflow a state.
+    let err = ctrl.advance_sample(0.0, 1e300, 1e300, &ReferenceSample::default()).unwrap_err();
+    assert!(err.contains("became non-finite"), "{err}");
+    assert_eq!(format!("{:?}", ctrl), before);
 }
 
 /// Eq. 13: with the exact nominal model and the true friction torque fed to eq. 11, the loop
