@@ -1,10 +1,12 @@
-"""Low-level helpers around fmpy's FMU2Slave for the LuGreBallScrew tests.
+"""Low-level helpers around fmpy's FMU2Slave for the LuGreBallScrew and FrictionController tests.
 
 - `LogCapture`: collects the FMU's log messages (formatted by fmpy's native logger proxy,
   so a message is exactly what a C master's printf-style logger would print).
 - `new_slave` / `Slave`: an instantiated FMU2Slave with its own capture.
 - `raw(...)`: call an fmi2 function and get its status code, without fmpy raising.
 - `run_steps(...)`: drive the plant step by step with held inputs.
+- `run_inputs(...)`: drive any FMU with per-step input traces (set, read, step).
+- `FMU_NAMES`, `SPECIFIC`: the two packaged FMUs and what the FMU-generic tests need per FMU.
 """
 import math
 import pathlib
@@ -21,6 +23,47 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_PATH = ROOT / "dist" / "LuGreBallScrew.fmu"
 COMMITTED_XML = ROOT / "modelDescription" / "LuGreBallScrew.xml"
 BUILD_HINT = "build it with: cd /work/main && cargo run --release --bin package"
+
+FMU_NAMES = ("LuGreBallScrew", "FrictionController")
+CTRL_PATH = ROOT / "dist" / "FrictionController.fmu"
+
+
+def fmu_file(name):
+    return ROOT / "dist" / f"{name}.fmu"
+
+
+def committed_xml(name):
+    return ROOT / "modelDescription" / f"{name}.xml"
+
+
+class FMU:
+    """One packaged FMU as the tests see it: path, parsed description, extracted directory."""
+
+    def __init__(self, name, path, md, unzipdir):
+        self.name, self.path, self.md, self.unzipdir = name, path, md, unzipdir
+        self.committed_xml = committed_xml(name)
+        self.vars = {v.name: v for v in md.modelVariables}
+        self.spec = SPECIFIC[name]
+
+    def __repr__(self):
+        return f"FMU({self.name})"
+
+
+# What the FMU-generic tests need to know about each FMU.
+SPECIFIC = {
+    "LuGreBallScrew": {
+        "real_param": "J",            # a fixed Real parameter
+        "int_param": "encoder_counts",  # a fixed Integer parameter
+        # valid values different from the start values, where start*1.5 + 0.0625 (Real) or
+        # start + 4096 (Integer) would not do
+        "new_values": {"integrator_tolerance": 1e-9, "T_s": 0.25},
+    },
+    "FrictionController": {
+        "real_param": "J",
+        "int_param": "mode",
+        "new_values": {"mode": 1, "reference": 0, "rfnn_learning_signal": 1},
+    },
+}
 
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 STATUS_NAMES = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
@@ -174,6 +217,29 @@ def run_steps(slave, md, u_values, h, t_load_values=None, outputs=OUTPUTS, start
         rows.append(slave.getReal(vr_out))
     arr = np.array(rows)
     return {n: arr[:, i] for i, n in enumerate(outputs)}
+
+
+CTRL_OUTPUTS = ("u", "q_d", "e", "s", "z_hat", "T_z_hat", "T_d_hat", "U_hat")
+
+
+def run_inputs(slave, md, inputs, h, outputs, start_time=0.0):
+    """For k = 0 .. n-1: set inputs[name][k], read the outputs (row k, at t_k), doStep(t_k, h);
+    then read the outputs once more at t_n with the last inputs held (row n).
+    Returns {name: array of len n + 1}. Suits a direct-feedthrough FMU (the controller) as well
+    as the plant (whose outputs at t_k do not depend on the inputs set at t_k)."""
+    vs = variables(md)
+    names = list(inputs)
+    vr_in = [vs[n].valueReference for n in names]
+    vr_out = [vs[n].valueReference for n in outputs]
+    n = len(next(iter(inputs.values())))
+    rows = []
+    for k in range(n):
+        slave.setReal(vr_in, [float(inputs[name][k]) for name in names])
+        rows.append(slave.getReal(vr_out))
+        slave.doStep(currentCommunicationPoint=start_time + k * h, communicationStepSize=h)
+    rows.append(slave.getReal(vr_out))
+    arr = np.array(rows)
+    return {name: arr[:, i] for i, name in enumerate(outputs)}
 
 
 def isclose_text(value):

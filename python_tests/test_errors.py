@@ -1,4 +1,5 @@
-"""Invalid parameters and inputs, calls in the wrong state, and '%' in logged text."""
+"""Invalid parameters and inputs of the plant; calls in the wrong state and '%' in logged text
+(both FMUs). The controller's parameter validation is in test_controller.py."""
 import math
 import re
 from ctypes import c_char_p, c_double
@@ -97,7 +98,7 @@ def test_non_finite_input_is_an_error_and_state_stays_finite(unzipdir, md, name,
         s.freeInstance()
 
 
-# ---------------------------------------------------------------- calls in the wrong state
+# ---------------------------------------------------------------- calls in the wrong state (both FMUs)
 def _setup(s, t=0.0):
     return H.raw(s, "fmi2SetupExperiment", 0, c_double(0.0), c_double(t), 0, c_double(0.0))
 
@@ -123,6 +124,22 @@ def _in_init(s):
     s.enterInitializationMode()
 
 
+def _with_stop_time(s):
+    s.setupExperiment(startTime=0.0, stopTime=0.008)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+
+
+def _set_real_param(fmu):
+    vr = fmu.vars[fmu.spec["real_param"]].valueReference
+    return lambda s: H.raw_set_real(s, [vr], [0.3])
+
+
+def _set_int_param(fmu):
+    vr = fmu.vars[fmu.spec["int_param"]].valueReference
+    return lambda s: H.raw_set_integer(s, [vr], [1])
+
+
 WRONG_STATE = {
     "doStep before init": (lambda s: None, lambda s: H.raw_do_step(s, 0.0, 0.004)),
     "doStep in initialization mode": (_in_init, lambda s: H.raw_do_step(s, 0.0, 0.004)),
@@ -131,30 +148,58 @@ WRONG_STATE = {
     "enterInitializationMode twice": (_in_init, lambda s: H.raw(s, "fmi2EnterInitializationMode")),
     "setupExperiment in initialization mode": (_in_init, _setup),
     "setupExperiment after init": (_init, _setup),
-    "set fixed parameter J after init": (_init, lambda s: H.raw_set_real(s, [7], [0.3])),
-    "set fixed parameter encoder_counts after init": (_init, lambda s: H.raw_set_integer(s, [18], [100])),
+    "set fixed Real parameter after init": (_init, _set_real_param),
+    "set fixed Integer parameter after init": (_init, _set_int_param),
     "doStep h = 0": (_init, lambda s: H.raw_do_step(s, 0.0, 0.0)),
     "doStep h < 0": (_init, lambda s: H.raw_do_step(s, 0.0, -0.004)),
     "doStep h = nan": (_init, lambda s: H.raw_do_step(s, 0.0, NAN)),
+    "doStep h = inf": (_init, lambda s: H.raw_do_step(s, 0.0, INF)),
     "doStep at a past time": (_stepped, lambda s: H.raw_do_step(s, 0.0, 0.004)),
     "doStep at a future time": (_stepped, lambda s: H.raw_do_step(s, 0.008, 0.004)),
+    "doStep at t = nan": (_init, lambda s: H.raw_do_step(s, NAN, 0.004)),
+    "doStep beyond stopTime": (_with_stop_time, lambda s: H.raw_do_step(s, 0.0, 0.012)),
     "doStep after terminate": (_terminated, lambda s: H.raw_do_step(s, 0.004, 0.004)),
 }
+# calls built from the FMU's own variables (value references differ between the FMUs)
+NEEDS_FMU = {"set fixed Real parameter after init", "set fixed Integer parameter after init"}
 
 
 @pytest.mark.parametrize("case", sorted(WRONG_STATE))
-def test_wrong_state_call_is_an_error(unzipdir, md, case):
+def test_wrong_state_call_is_an_error(fmu, case):
     prepare, call = WRONG_STATE[case]
-    vs = H.variables(md)
-    assert (vs["J"].valueReference, vs["encoder_counts"].valueReference) == (7, 18)
-    s = H.new_slave(unzipdir, md)
+    if case in NEEDS_FMU:
+        call = call(fmu)
+    s = H.new_slave(fmu.unzipdir, fmu.md, name=fmu.name)
     try:
         prepare(s)
         s.log.clear()
         status = call(s)
-        print(f"{case}: status {status}; {s.log.errors()}")
-        assert status == H.ERROR, f"{case}: status {status}"
-        assert s.log.errors(), f"{case}: no error message"
+        print(f"{fmu.name}: {case}: status {status}; {s.log.errors()}")
+        assert status == H.ERROR, f"{fmu.name}: {case}: status {status}"
+        assert s.log.errors(), f"{fmu.name}: {case}: no error message"
+    finally:
+        s.freeInstance()
+
+
+def test_wrong_state_call_names_the_function(fmu):
+    """The message of a refused call names the fmi2 function and the instance's state."""
+    s = H.new_slave(fmu.unzipdir, fmu.md, name=fmu.name)
+    try:
+        assert H.raw_do_step(s, 0.0, 0.004) == H.ERROR
+        assert any("fmi2DoStep" in m for m in s.log.errors()), s.log.dump()
+    finally:
+        s.freeInstance()
+
+
+def test_fixed_parameters_keep_their_value_after_a_refused_set(fmu):
+    vs = fmu.vars
+    real, integer = vs[fmu.spec["real_param"]], vs[fmu.spec["int_param"]]
+    s = H.initialized_slave(fmu.unzipdir, fmu.md, name=fmu.name)
+    try:
+        assert H.raw_set_real(s, [real.valueReference], [0.3]) == H.ERROR
+        assert H.raw_set_integer(s, [integer.valueReference], [1]) == H.ERROR
+        assert H.raw_get_real(s, [real.valueReference]) == (H.OK, [float(real.start)])
+        assert H.raw_get_integer(s, [integer.valueReference]) == (H.OK, [int(integer.start)])
     finally:
         s.freeInstance()
 
@@ -175,10 +220,10 @@ def test_communication_point_rounding_is_accepted(unzipdir, md):
 TRICKY = "%s%s%n%d%%"
 
 
-def test_percent_in_instance_name_is_logged_verbatim(unzipdir, md):
-    s = H.new_slave(unzipdir, md, name=TRICKY, logging_on=True)
+def test_percent_in_instance_name_is_logged_verbatim(fmu):
+    s = H.new_slave(fmu.unzipdir, fmu.md, name=TRICKY, logging_on=True)
     try:
-        H.set_params(s, md, {"J": 0.0})
+        H.set_params(s, fmu.md, {"J": 0.0})
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
         assert H.raw(s, "fmi2ExitInitializationMode") == H.ERROR
@@ -188,16 +233,16 @@ def test_percent_in_instance_name_is_logged_verbatim(unzipdir, md):
         s.freeInstance()
 
 
-def test_percent_in_guid_is_logged_verbatim(unzipdir, md):
+def test_percent_in_guid_is_logged_verbatim(fmu):
     capture = H.LogCapture()
     bad_guid = "{" + TRICKY + "}"
     with pytest.raises(Exception, match="Failed to instantiate"):
-        H.new_slave(unzipdir, md, guid=bad_guid, capture=capture)
+        H.new_slave(fmu.unzipdir, fmu.md, guid=bad_guid, capture=capture)
     assert any(bad_guid in m for m in capture.errors()), capture.dump()
 
 
-def test_percent_in_log_category_is_logged_verbatim(unzipdir, md):
-    s = H.new_slave(unzipdir, md)
+def test_percent_in_log_category_is_logged_verbatim(fmu):
+    s = H.new_slave(fmu.unzipdir, fmu.md, name=fmu.name)
     try:
         category = "log" + TRICKY
         categories = (c_char_p * 1)(category.encode())
