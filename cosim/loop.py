@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .slave import Slave
+from .slave import Slave, start_values
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANT_FMU = ROOT / "dist" / "LuGreBallScrew.fmu"
@@ -18,15 +18,15 @@ CONTROLLER_OUTPUTS = ["u", "q_d", "e", "s", "z_hat", "T_z_hat", "T_d_hat", "U_ha
 
 # Case 2 of the paper: the plant's friction torques doubled, the controller keeps nominal values.
 CASE2_FACTORS = {"T_c": 2.0, "T_s": 2.0, "sigma0": 2.0, "sigma1": 2.0, "sigma2": 2.0}
-PLANT_DEFAULTS = {"T_c": 0.088, "T_s": 0.11, "sigma0": 86.4, "sigma1": 4.7, "sigma2": 0.05}
 
 
-def case_parameters(case: int) -> dict:
-    """Plant start values of case 1 (defaults) or case 2 (friction doubled)."""
+def case_parameters(case: int, plant_fmu=PLANT_FMU) -> dict:
+    """Plant start values of case 1 (defaults) or case 2 (the plant's defaults, friction doubled)."""
     if case == 1:
         return {}
     if case == 2:
-        return {k: PLANT_DEFAULTS[k] * f for k, f in CASE2_FACTORS.items()}
+        defaults = start_values(plant_fmu)
+        return {k: defaults[k] * f for k, f in CASE2_FACTORS.items()}
     raise ValueError(f"case must be 1 or 2, not {case}")
 
 
@@ -42,7 +42,7 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
     """
     if scheme not in ("gauss-seidel", "jacobi"):
         raise ValueError(f"unknown scheme {scheme!r}")
-    plant = Slave(plant_fmu, "plant", {**case_parameters(case), **(plant_values or {})}, stop_time=stop)
+    plant = Slave(plant_fmu, "plant", {**case_parameters(case, plant_fmu), **(plant_values or {})}, stop_time=stop)
     ctrl = Slave(controller_fmu, "controller", {"mode": mode, **(controller_values or {})}, stop_time=stop)
     try:
         n = int(np.floor(stop / step + 1e-9))

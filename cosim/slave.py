@@ -14,12 +14,22 @@ from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.logging import addLoggerProxy
 
 
+_EXTRACTED = tempfile.TemporaryDirectory(prefix="cosim-")  # removed at interpreter exit
+
+
 @lru_cache(maxsize=None)
 def _unpacked(fmu_path: str):
     """Extracts an FMU once per process and reads its description."""
     md = read_model_description(fmu_path)
-    directory = extract(fmu_path, unzipdir=tempfile.mkdtemp(prefix="cosim-"))
+    directory = extract(fmu_path, unzipdir=tempfile.mkdtemp(dir=_EXTRACTED.name))
     return md, directory
+
+
+def start_values(fmu_path) -> dict:
+    """Declared start values of an FMU's parameters, by name."""
+    md, _ = _unpacked(str(fmu_path))
+    return {v.name: float(v.start) for v in md.modelVariables
+            if v.causality == "parameter" and v.start is not None}
 
 
 class Slave:
@@ -107,6 +117,5 @@ class RealBuffer:
         return self.values
 
     def write(self, values) -> None:
-        for i, x in enumerate(values):
-            self.values[i] = x
+        self.values[:] = values
         self.slave.fmu.fmi2SetReal(self.slave.fmu.component, self.vr, self.n, self.values)
