@@ -1,7 +1,8 @@
 //! `cargo run --release --bin package`: builds the FMU binaries (release) and
 //! writes dist/<modelIdentifier>.fmu, plus a copy of each generated
 //! modelDescription.xml under modelDescription/ for reading on the web.
-//! The inert FMUs (benchmark floor) go to dist/bench/.
+//! The inert FMUs (benchmark floor) go to dist/bench/. The copies under
+//! modelDescription/ are rewritten only with `--descriptions` (a test checks they are current).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -38,6 +39,7 @@ fn run() -> Result<(), String> {
         fmu::<InertPlant>("inert_plant_fmu", false),
         fmu::<InertController>("inert_controller_fmu", false),
     ];
+    let write_descriptions = std::env::args().any(|a| a == "--descriptions");
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut build = Command::new(cargo);
@@ -52,14 +54,14 @@ fn run() -> Result<(), String> {
     // The binaries sit next to this program: target/release/.
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let release_dir = exe.parent().ok_or("no target directory")?;
-    std::fs::create_dir_all(root.join("modelDescription")).map_err(|e| e.to_string())?;
     for f in &fmus {
         let library = release_dir.join(format!("lib{}.so", f.identifier));
         let dist = if f.shipped { root.join("dist") } else { root.join("dist").join("bench") };
         std::fs::create_dir_all(&dist).map_err(|e| format!("{}: {e}", dist.display()))?;
         let path = dist.join(format!("{}.fmu", f.identifier));
         write_fmu(&path, f, &library)?;
-        if f.shipped {
+        if f.shipped && write_descriptions {
+            std::fs::create_dir_all(root.join("modelDescription")).map_err(|e| e.to_string())?;
             let copy = root.join("modelDescription").join(format!("{}.xml", f.identifier));
             std::fs::write(&copy, f.model_description).map_err(|e| format!("{}: {e}", copy.display()))?;
         }
