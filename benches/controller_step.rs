@@ -43,7 +43,7 @@ fn recorded_measurements(steps: usize, h: f64) -> Vec<[f64; 2]> {
 fn main() {
     let name = CString::new("bench").unwrap();
     let guid = CString::new(FrictionController::GUID).unwrap();
-    let callbacks = common::callbacks();
+    let callbacks = Fmi2CallbackFunctions::silent();
     let h = 0.004;
     let steps = 5000;
     let measurements = recorded_measurements(steps, h);

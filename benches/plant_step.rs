@@ -21,7 +21,7 @@ static GLOBAL: common::Counting = common::Counting;
 fn main() {
     let name = CString::new("bench").unwrap();
     let guid = CString::new(LuGreBallScrew::GUID).unwrap();
-    let callbacks = common::callbacks();
+    let callbacks = Fmi2CallbackFunctions::silent();
     let h = 0.004;
     let steps = 5000; // one 20 s period of the paper's experiment
     let mut per_step = Vec::new();

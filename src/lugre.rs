@@ -24,6 +24,10 @@ pub struct LuGreParams {
 }
 
 impl LuGreParams {
+    /// The names both FMUs give these parameters (the interface contract), in the order of
+    /// [`validate`](Self::validate).
+    pub const NAMES: [&'static str; 7] = ["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"];
+
     /// The paper's Table 1, with sigma2 = 0.05 (PAPER_NOTES 5) and i = 2.
     pub const PAPER: LuGreParams = LuGreParams {
         stiffness: 86.4,

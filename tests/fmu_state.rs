@@ -18,13 +18,7 @@ impl<M: Model> Instance<M> {
     fn new(start_values: &[(u32, f64)]) -> Self {
         let name = CString::new("test").unwrap();
         let guid = CString::new(M::GUID).unwrap();
-        let callbacks = Fmi2CallbackFunctions {
-            logger: None,
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: std::ptr::null_mut(),
-        };
+        let callbacks = Fmi2CallbackFunctions::silent();
         unsafe {
             let c = f::instantiate::<M>(name.as_ptr(), FMI2_COSIMULATION, guid.as_ptr(), std::ptr::null(), &callbacks, 0, 0);
             assert!(!c.is_null());
@@ -224,13 +218,7 @@ fn state_saved_before_initialization_restores_that_phase() {
     use lugre_ball_screw::Var;
     let name = CString::new("early").unwrap();
     let guid = CString::new(LuGreBallScrew::GUID).unwrap();
-    let callbacks = Fmi2CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
+    let callbacks = Fmi2CallbackFunctions::silent();
     unsafe {
         let c = f::instantiate::<LuGreBallScrew>(name.as_ptr(), FMI2_COSIMULATION, guid.as_ptr(), std::ptr::null(), &callbacks, 0, 0);
         let mut early: Fmi2FmuState = std::ptr::null_mut();

@@ -1,9 +1,8 @@
-//! Shared by the benchmarks: an allocation-counting allocator, null callbacks, a report.
+//! Shared by the benchmarks: an allocation-counting allocator and a report.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use frictionfmu::fmi2::types::Fmi2CallbackFunctions;
 
 pub struct Counting;
 pub static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
@@ -20,17 +19,6 @@ unsafe impl GlobalAlloc for Counting {
 
 pub fn allocations() -> u64 {
     ALLOCATIONS.load(Ordering::Relaxed)
-}
-
-/// fmpy passes NULL for everything but the logger; so do we (no logger at all).
-pub fn callbacks() -> Fmi2CallbackFunctions {
-    Fmi2CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    }
 }
 
 /// Prints the median, min and max of per-step times (seconds) and the allocations per step.

@@ -34,10 +34,6 @@ use super::rfnn::{LearningRates, LearningSignal, Rfnn, RfnnConfig, RfnnForward};
 use super::sliding_surface::{integration_allowed, tracking_error, SlidingSurface, TrackingError};
 use crate::plant::BallScrew;
 
-/// User-facing names of the nominal friction parameters, in `LuGreParams::validate` order.
-pub const NOMINAL_FRICTION_NAMES: [&str; 7] =
-    ["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"];
-
 /// Parameters of the controller; field names follow INTERFACE.md (FrictionController), and
 /// [`Default`] gives its defaults.
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
@@ -128,7 +124,7 @@ impl ControllerParams {
                 return Err(format!("{name} = {value} is not finite"));
             }
         }
-        self.nominal.friction.validate(NOMINAL_FRICTION_NAMES)?;
+        self.nominal.friction.validate(crate::lugre::LuGreParams::NAMES)?;
         let positive = |name: &str, v: f64| {
             if v > 0.0 { Ok(()) } else { Err(format!("{name} = {v} must be > 0")) }
         };

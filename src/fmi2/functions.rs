@@ -196,6 +196,16 @@ pub fn reset<M: Model>(c: Fmi2Component) -> Fmi2Status {
     guarded::<M>(c, "fmi2Reset", state::RESET, |i| i.reset())
 }
 
+/// Runs `body` on a scratch buffer of `n` values; small batches (the usual case) avoid the heap.
+fn with_buffer(n: usize, body: impl FnOnce(&mut [f64]) -> Fmi2Status) -> Fmi2Status {
+    let mut stack = [0.0f64; 32];
+    if n <= stack.len() {
+        body(&mut stack[..n])
+    } else {
+        body(&mut vec![0.0; n])
+    }
+}
+
 /// Get for Real and Integer (both live in the f64 values array).
 ///
 /// # Safety
@@ -217,22 +227,15 @@ unsafe fn get_values<M: Model, T: Copy>(
             (Ok(v), Ok(o)) => (v, o),
             (Err(s), _) | (_, Err(s)) => return s,
         };
-        // Small batches (the usual case) avoid the heap.
-        let mut stack = [0.0f64; 32];
-        let mut heap = Vec::new();
-        let buffer: &mut [f64] = if nvr <= stack.len() {
-            &mut stack[..nvr]
-        } else {
-            heap.resize(nvr, 0.0);
-            &mut heap
-        };
-        let status = instance.get(function, var_type, vrs, buffer);
-        if status == Fmi2Status::Ok {
-            for (o, &b) in out.iter_mut().zip(buffer.iter()) {
-                *o = convert(b);
+        with_buffer(nvr, |buffer| {
+            let status = instance.get(function, var_type, vrs, buffer);
+            if status == Fmi2Status::Ok {
+                for (o, &b) in out.iter_mut().zip(buffer.iter()) {
+                    *o = convert(b);
+                }
             }
-        }
-        status
+            status
+        })
     })
 }
 
@@ -255,18 +258,12 @@ unsafe fn set_values<M: Model, T: Copy>(
             (Ok(v), Ok(i)) => (v, i),
             (Err(s), _) | (_, Err(s)) => return s,
         };
-        let mut stack = [0.0f64; 32];
-        let mut heap = Vec::new();
-        let buffer: &mut [f64] = if nvr <= stack.len() {
-            &mut stack[..nvr]
-        } else {
-            heap.resize(nvr, 0.0);
-            &mut heap
-        };
-        for (b, &x) in buffer.iter_mut().zip(input) {
-            *b = convert(x);
-        }
-        instance.set(function, var_type, vrs, buffer)
+        with_buffer(nvr, |buffer| {
+            for (b, &x) in buffer.iter_mut().zip(input) {
+                *b = convert(x);
+            }
+            instance.set(function, var_type, vrs, buffer)
+        })
     })
 }
 

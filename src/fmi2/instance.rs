@@ -2,7 +2,7 @@
 //! logger. Every operation here is safe Rust on slices; `functions.rs` turns
 //! the C arguments into slices.
 
-use super::fmu_state::Snapshot;
+use super::fmu_state::{fnv1a64, Snapshot};
 use super::logger::Logger;
 use super::state::State;
 use super::types::Fmi2Status;
@@ -51,16 +51,7 @@ fn start_values(variables: &[Variable]) -> Vec<f64> {
 
 impl<M: Model> Instance<M> {
     /// Distinguishes instances of this model from anything else a master passes us.
-    pub(super) const MAGIC: u64 = {
-        let id = M::INFO.model_identifier.as_bytes();
-        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-        let mut i = 0;
-        while i < id.len() {
-            hash = (hash ^ id[i] as u64).wrapping_mul(0x0000_0100_0000_01b3);
-            i += 1;
-        }
-        hash
-    };
+    pub(super) const MAGIC: u64 = fnv1a64(M::INFO.model_identifier.as_bytes());
 
     pub fn new(logger: Logger) -> Self {
         Instance {

@@ -73,3 +73,16 @@ pub struct Fmi2CallbackFunctions {
     pub step_finished: Fmi2StepFinished,
     pub component_environment: Fmi2ComponentEnvironment,
 }
+
+impl Fmi2CallbackFunctions {
+    /// No callbacks at all, not even a logger: a silent master (benchmarks, tests).
+    pub const fn silent() -> Self {
+        Fmi2CallbackFunctions {
+            logger: None,
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: std::ptr::null_mut(),
+        }
+    }
+}

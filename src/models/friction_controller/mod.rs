@@ -13,7 +13,6 @@ pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 use crate::control::controller::{ControlOutput, ControllerParams, FrictionController as Controller};
 use crate::control::reference::ReferenceSample;
 use crate::control::rfnn::LearningSignal;
-use crate::lugre::LuGreParams;
 use crate::model::{Model, StepError, Warn};
 use crate::plant::BallScrew;
 
@@ -56,15 +55,7 @@ fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
         sample_period: get(Var::sample_period),
         nominal: BallScrew {
             inertia: get(Var::J),
-            friction: LuGreParams {
-                stiffness: get(Var::sigma0),
-                damping: get(Var::sigma1),
-                viscous: get(Var::sigma2),
-                coulomb: get(Var::T_c),
-                stiction: get(Var::T_s),
-                stribeck_velocity: get(Var::qdot_s),
-                stribeck_exponent: get(Var::stribeck_exponent),
-            },
+            friction: lugre_params_from!(values, Var),
         },
         c1: get(Var::c1),
         c2: get(Var::c2),

@@ -51,16 +51,8 @@ impl Model for LuGreBallScrew {
         if inertia <= 0.0 {
             return Err(format!("J = {inertia} must be > 0"));
         }
-        let friction = LuGreParams {
-            stiffness: get(Var::sigma0),
-            damping: get(Var::sigma1),
-            viscous: get(Var::sigma2),
-            coulomb: get(Var::T_c),
-            stiction: get(Var::T_s),
-            stribeck_velocity: get(Var::qdot_s),
-            stribeck_exponent: get(Var::stribeck_exponent),
-        };
-        friction.validate(["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"])?;
+        let friction = lugre_params_from!(values, Var);
+        friction.validate(LuGreParams::NAMES)?;
         let encoder_counts = get(Var::encoder_counts) as i32;
         if encoder_counts < 0 {
             return Err(format!("encoder_counts = {encoder_counts} must be >= 0"));
