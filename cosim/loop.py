@@ -33,19 +33,31 @@ def case_parameters(case: int, plant_fmu=PLANT_FMU) -> dict:
 def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: int = 1,
                 plant_values: dict | None = None, controller_values: dict | None = None,
                 scheme: str = "gauss-seidel", plant_fmu=PLANT_FMU, controller_fmu=CONTROLLER_FMU,
-                plant_outputs=PLANT_OUTPUTS, controller_outputs=CONTROLLER_OUTPUTS) -> dict:
+                plant_outputs=PLANT_OUTPUTS, controller_outputs=CONTROLLER_OUTPUTS,
+                points=None) -> dict:
     """Runs the loop from 0 to `stop` and returns {"time": ..., "plant.q": ..., "ctrl.u": ...}.
 
     scheme "gauss-seidel": at t_k the controller reads the plant's outputs at t_k and the
     plant receives u evaluated at t_k (direct feedthrough). "jacobi": both read the other's
     outputs of t_k as they stood before the exchange, so u reaches the plant one step later.
+
+    `points`: the communication points t_0 < t_1 < ... to use instead of k*step (another
+    master's time grid, to reproduce it exactly); `stop` and `step` are then ignored.
     """
     if scheme not in ("gauss-seidel", "jacobi"):
         raise ValueError(f"unknown scheme {scheme!r}")
-    plant = Slave(plant_fmu, "plant", {**case_parameters(case, plant_fmu), **(plant_values or {})}, stop_time=stop)
-    ctrl = Slave(controller_fmu, "controller", {"mode": mode, **(controller_values or {})}, stop_time=stop)
+    stop_time = stop if points is None else float(points[-1])
+    plant = Slave(plant_fmu, "plant", {**case_parameters(case, plant_fmu), **(plant_values or {})}, stop_time=stop_time)
+    ctrl = Slave(controller_fmu, "controller", {"mode": mode, **(controller_values or {})}, stop_time=stop_time)
     try:
-        n = int(np.floor(stop / step + 1e-9))
+        if points is None:
+            # As a fixed-step master: t_k = start + k*h and every step exactly h.
+            n = int(np.floor(stop / step + 1e-9))
+            points = np.arange(n + 1) * step
+            steps = np.full(n, step)
+        else:
+            steps = np.diff(points)
+        n = len(points) - 1
         plant_out = plant.reals(plant_outputs)
         ctrl_out = ctrl.reals(controller_outputs)
         ctrl_in = ctrl.reals(["q", "qdot"])
@@ -54,7 +66,7 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
         iu = controller_outputs.index("u")
         traces = np.empty((n + 1, 1 + len(plant_outputs) + len(controller_outputs)))
         for k in range(n + 1):
-            t = k * step
+            t = float(points[k])
             y = plant_out.read()
             if scheme == "gauss-seidel":
                 ctrl_in.write((y[iq], y[iqd]))
@@ -67,9 +79,9 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
             traces[k, 1:1 + len(plant_outputs)] = y
             traces[k, 1 + len(plant_outputs):] = c
             if k < n:
-                # Time as start + k*h, as the master's communication points.
-                ctrl.fmu.fmi2DoStep(ctrl.fmu.component, t, step, 1)
-                plant.fmu.fmi2DoStep(plant.fmu.component, t, step, 1)
+                h = float(steps[k])
+                ctrl.fmu.fmi2DoStep(ctrl.fmu.component, t, h, 1)
+                plant.fmu.fmi2DoStep(plant.fmu.component, t, h, 1)
         result = {"time": traces[:, 0]}
         for i, name in enumerate(plant_outputs):
             result[f"plant.{name}"] = traces[:, 1 + i]

@@ -2,7 +2,9 @@
 # All tests: Rust unit and integration tests, then the fmpy suite on the packaged FMUs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+bash scripts/system-deps.sh
 bash scripts/venv.sh
-cargo test --workspace --release
 cargo run --release --quiet --bin package
+cargo test --workspace --release
 .venv/bin/python -m pytest python_tests -q -rA "$@"
+bash scripts/valgrind.sh

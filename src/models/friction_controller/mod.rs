@@ -25,6 +25,8 @@ pub struct FrictionController {
     time: f64,
     /// Outputs of the last sample that ran, held until the next one.
     held: Option<ControlOutput>,
+    /// Outputs served at the sample instant `.0` before its doStep: what the master took.
+    served: Option<(u64, ControlOutput)>,
 }
 
 /// Two instants closer than this (relative to the time) are the same instant.
@@ -109,6 +111,7 @@ pub struct ControllerState {
     next_sample: u64,
     time: f64,
     held: Option<ControlOutput>,
+    served: Option<(u64, ControlOutput)>,
 }
 
 impl Model for FrictionController {
@@ -118,7 +121,7 @@ impl Model for FrictionController {
 
     fn new(values: &[f64], start_time: f64) -> Result<Self, String> {
         let controller = Controller::new(parameters(values)?)?;
-        Ok(FrictionController { controller, start_time, next_sample: 0, time: start_time, held: None })
+        Ok(FrictionController { controller, start_time, next_sample: 0, time: start_time, held: None, served: None })
     }
 
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
@@ -128,7 +131,9 @@ impl Model for FrictionController {
             // at the sample's own time so that doStep's evaluation gives the same bits.
             _ => {
                 let x = inputs(values);
-                self.controller.control(self.sample_time(self.next_sample), x.q, x.qdot, &x.external)
+                let output = self.controller.control(self.sample_time(self.next_sample), x.q, x.qdot, &x.external);
+                self.served = Some((self.next_sample, output));
+                output
             }
         };
         let served = [
@@ -174,7 +179,19 @@ impl Model for FrictionController {
                     controller.sample_period()
                 ));
             }
-            held = Some(controller.advance_sample(t_k, x.q, x.qdot, &x.external).map_err(StepError::from)?);
+            // The states advance with the inputs now. If u was read at this instant before the
+            // inputs changed (a Jacobi master), the plant got that u: the observer must see it,
+            // and it holds until the next sample.
+            let output = match self.served {
+                Some((k, served)) if k == next => {
+                    controller
+                        .advance_sample_with_applied_torque(t_k, x.q, x.qdot, &x.external, served.u)
+                        .map_err(StepError::from)?;
+                    served
+                }
+                _ => controller.advance_sample(t_k, x.q, x.qdot, &x.external).map_err(StepError::from)?,
+            };
+            held = Some(output);
             next += 1;
         }
         // Commit only once every sample succeeded, so a failure leaves the state as it was.
@@ -186,7 +203,13 @@ impl Model for FrictionController {
     }
 
     fn save_state(&self) -> ControllerState {
-        ControllerState { controller: self.controller, next_sample: self.next_sample, time: self.time, held: self.held }
+        ControllerState {
+            controller: self.controller,
+            next_sample: self.next_sample,
+            time: self.time,
+            held: self.held,
+            served: self.served,
+        }
     }
 
     fn restore_state(&mut self, state: &ControllerState) -> Result<(), String> {
@@ -202,6 +225,7 @@ impl Model for FrictionController {
         self.next_sample = state.next_sample;
         self.time = state.time;
         self.held = state.held;
+        self.served = state.served;
         Ok(())
     }
 }
