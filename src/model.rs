@@ -10,15 +10,24 @@ use serde::Serialize;
 
 use crate::variables::ModelInfo;
 
-/// A message for the log and the status the call should return.
+/// Why a doStep did not happen, for the log.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepError {
     pub message: String,
+    /// The step was refused before anything changed (bad request, instance still usable);
+    /// otherwise the model failed and the instance goes to the Error state.
+    pub refused: bool,
+}
+
+impl StepError {
+    pub fn refused(message: impl Into<String>) -> Self {
+        StepError { message: message.into(), refused: true }
+    }
 }
 
 impl<T: Into<String>> From<T> for StepError {
     fn from(message: T) -> Self {
-        StepError { message: message.into() }
+        StepError { message: message.into(), refused: false }
     }
 }
 

@@ -160,5 +160,9 @@ pub fn deserialize<M: Model>(bytes: &[u8]) -> Result<Snapshot<M::State>, String>
     if checksum != fnv1a64(&bytes[..checked]) {
         return Err("checksum mismatch: the bytes were altered".into());
     }
-    postcard::from_bytes(body).map_err(|e| format!("cannot decode the state body: {e}"))
+    match postcard::take_from_bytes(body) {
+        Ok((snapshot, [])) => Ok(snapshot),
+        Ok((_, rest)) => Err(format!("the state body has {} bytes left over", rest.len())),
+        Err(e) => Err(format!("cannot decode the state body: {e}")),
+    }
 }

@@ -268,6 +268,9 @@ impl<M: Model> Instance<M> {
                 self.outputs_stale = true;
                 if raised { Fmi2Status::Warning } else { Fmi2Status::Ok }
             }
+            Err(e) if e.refused => {
+                self.error(&format!("fmi2DoStep: {}; nothing changed, the instance is still at t = {}", e.message, self.time))
+            }
             Err(e) => {
                 self.state = State::Error;
                 self.error(&format!(
@@ -303,8 +306,8 @@ impl<M: Model> Instance<M> {
             return Err(format!("the state has {} values, the model {}", snapshot.values.len(), variables.len()));
         }
         for (v, x) in variables.iter().zip(&snapshot.values) {
-            let integral = v.var_type == VarType::Integer && (x.fract() != 0.0 || x.abs() > i32::MAX as f64);
-            if !x.is_finite() || integral {
+            let not_integer = v.var_type == VarType::Integer && (x.fract() != 0.0 || !(i32::MIN as f64..=i32::MAX as f64).contains(x));
+            if !x.is_finite() || not_integer {
                 return Err(format!("the state's value of {} = {x} is not a valid {:?}", v.name, v.var_type));
             }
         }

@@ -29,6 +29,9 @@ pub struct FrictionController {
     served: Option<(u64, ControlOutput)>,
 }
 
+/// Most samples one doStep may run (about 3 s of work): a longer step is refused, not hung on.
+const MAX_SAMPLES_PER_STEP: f64 = 1e7;
+
 /// Two instants closer than this (relative to the time) are the same instant.
 const SAME_INSTANT: f64 = 1e-9;
 
@@ -37,7 +40,7 @@ fn same_instant(a: f64, b: f64) -> bool {
 }
 
 fn integer(name: &str, value: f64) -> Result<i32, String> {
-    if value.fract() == 0.0 && value.abs() <= i32::MAX as f64 {
+    if value.fract() == 0.0 && (i32::MIN as f64..=i32::MAX as f64).contains(&value) {
         Ok(value as i32)
     } else {
         Err(format!("{name} = {value} is not an integer"))
@@ -163,6 +166,13 @@ impl Model for FrictionController {
 
     fn do_step(&mut self, values: &[f64], time: f64, step: f64, warn: &mut dyn Warn) -> Result<(), StepError> {
         let end = time + step;
+        let due = ((end - self.sample_time(self.next_sample)) / self.controller.sample_period()).ceil();
+        if due > MAX_SAMPLES_PER_STEP {
+            return Err(StepError::refused(format!(
+                "a step of {step:?} s would run {due:e} samples of sample_period = {:?} s; at most {MAX_SAMPLES_PER_STEP:e} per doStep: use shorter communication steps",
+                self.controller.sample_period()
+            )));
+        }
         let x = inputs(values);
         let mut next = self.next_sample;
         let mut held = self.held;

@@ -1,0 +1,64 @@
+"""The FMI 2.0 Co-Simulation state table (FMI 2.0.4, section 4.2.4), written down independently of
+the FMU's src/fmi2/state.rs so that the two can be compared.
+
+States that the FMUs can reach: Instantiated, InitializationMode, StepComplete, Terminated, Error.
+(StepFailed needs a doStep returning fmi2Discard, StepInProgress/StepCanceled an asynchronous
+step; these FMUs have neither.) "AfterReset" is Instantiated reached through fmi2Reset.
+"""
+INST, INIT, COMPLETE, FAILED, TERMINATED, ERROR = ("Instantiated", "InitializationMode", "StepComplete",
+                                                   "StepFailed", "Terminated", "Error")
+ALL = {INST, INIT, COMPLETE, FAILED, TERMINATED, ERROR}
+GET = {INIT, COMPLETE, FAILED, TERMINATED, ERROR}
+SET = {INST, INIT, COMPLETE}
+STATUS = {COMPLETE, FAILED, TERMINATED}
+
+LEGAL = {
+    "fmi2SetDebugLogging": ALL,
+    "fmi2FreeInstance": ALL,
+    "fmi2SetupExperiment": {INST},
+    "fmi2EnterInitializationMode": {INST},
+    "fmi2ExitInitializationMode": {INIT},
+    "fmi2Terminate": {COMPLETE, FAILED},
+    "fmi2Reset": ALL,
+    "fmi2GetReal": GET,
+    "fmi2GetInteger": GET,
+    "fmi2GetBoolean": GET,
+    "fmi2GetString": GET,
+    "fmi2SetReal": SET,
+    "fmi2SetInteger": SET,
+    "fmi2SetBoolean": SET,
+    "fmi2SetString": SET,
+    "fmi2GetFMUstate": ALL,
+    "fmi2SetFMUstate": ALL,
+    "fmi2FreeFMUstate": ALL,
+    "fmi2SerializedFMUstateSize": ALL,
+    "fmi2SerializeFMUstate": ALL,
+    "fmi2DeSerializeFMUstate": ALL,
+    "fmi2GetDirectionalDerivative": GET,
+    "fmi2SetRealInputDerivatives": SET,
+    "fmi2GetRealOutputDerivatives": {COMPLETE, FAILED, TERMINATED, ERROR},
+    "fmi2DoStep": {COMPLETE},
+    "fmi2CancelStep": set(),  # StepInProgress only
+    "fmi2GetStatus": STATUS,
+    "fmi2GetRealStatus": STATUS,
+    "fmi2GetIntegerStatus": STATUS,
+    "fmi2GetBooleanStatus": STATUS,
+    "fmi2GetStringStatus": STATUS,
+}
+
+# State after a successful (non-Error) call; None = unchanged.
+TRANSITION = {
+    "fmi2EnterInitializationMode": INIT,
+    "fmi2ExitInitializationMode": COMPLETE,
+    "fmi2Terminate": TERMINATED,
+    "fmi2Reset": INST,
+    "fmi2DoStep": COMPLETE,
+}
+
+
+def fmi_state(probe_state):
+    return INST if probe_state == "AfterReset" else probe_state
+
+
+def legal(function, state):
+    return fmi_state(state) in LEGAL[function]
