@@ -185,9 +185,10 @@ pub struct ControlOutput {
     pub u_hat: f64,
 }
 
-/// Intermediate values of one evaluation that the state update reuses.
+/// The law evaluated at a sample instant, with the intermediate values that the state
+/// update reuses ([`FrictionController::evaluate`], [`FrictionController::commit`]).
 #[derive(Clone, Copy, Debug)]
-struct Evaluation {
+pub struct Evaluation {
     output: ControlOutput,
     error: TrackingError,
     position: f64,
@@ -208,6 +209,12 @@ pub struct FrictionController {
     approximation: ApproximationErrorEstimator,
     rfnn: Rfnn,
     initial_rfnn: Rfnn,
+}
+
+impl Evaluation {
+    pub fn output(&self) -> &ControlOutput {
+        &self.output
+    }
 }
 
 impl FrictionController {
@@ -271,8 +278,9 @@ impl FrictionController {
         &self.rfnn
     }
 
+    /// Evaluates the law at the sample instant `t` from the states now; changes nothing.
     #[inline]
-    fn evaluate(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> Evaluation {
+    pub fn evaluate(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> Evaluation {
         let nominal = &self.params.nominal;
         let reference = self.reference.sample(t, *external);
         let error = tracking_error(&reference, q, qdot);
@@ -370,8 +378,10 @@ impl FrictionController {
         self.commit(t, &evaluation, applied_torque)
     }
 
+    /// Advances every state by one sample from `ev`, an [`evaluate`](Self::evaluate) of this
+    /// state at `t`, with `applied_torque` fed to the observer. Returns `ev`'s output.
     #[inline]
-    fn commit(&mut self, t: f64, ev: &Evaluation, applied_torque: f64) -> Result<ControlOutput, String> {
+    pub fn commit(&mut self, t: f64, ev: &Evaluation, applied_torque: f64) -> Result<ControlOutput, String> {
         let h = self.params.sample_period;
         let u_max = self.params.u_max;
         let out = &ev.output;

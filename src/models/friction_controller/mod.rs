@@ -10,7 +10,7 @@ mod variables;
 
 pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 
-use crate::control::controller::{ControlOutput, ControllerParams, FrictionController as Controller};
+use crate::control::controller::{ControlOutput, ControllerParams, Evaluation, FrictionController as Controller};
 use crate::control::reference::ReferenceSample;
 use crate::control::rfnn::LearningSignal;
 use crate::model::{Model, StepError, Warn};
@@ -25,8 +25,16 @@ pub struct FrictionController {
     time: f64,
     /// Outputs of the last sample that ran, held until the next one.
     held: Option<ControlOutput>,
-    /// Outputs served at the sample instant `.0` before its doStep: what the master took.
-    served: Option<(u64, ControlOutput)>,
+    /// The law as served at a sample instant before its doStep: what the master took.
+    served: Option<Served>,
+}
+
+/// The evaluation behind the outputs served at sample `sample`, from `inputs`.
+#[derive(Clone, Copy, Debug)]
+struct Served {
+    sample: u64,
+    inputs: [f64; 5],
+    evaluation: Evaluation,
 }
 
 /// Most samples one doStep may run (about 3 s of work): a longer step is refused, not hung on.
@@ -79,27 +87,32 @@ fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
     })
 }
 
-struct Inputs {
-    q: f64,
-    qdot: f64,
-    external: ReferenceSample,
+/// The inputs q, qdot, q_ref, qdot_ref, qddot_ref.
+fn inputs(values: &[f64]) -> [f64; 5] {
+    [Var::q, Var::qdot, Var::q_ref, Var::qdot_ref, Var::qddot_ref].map(|v| values[v.index()])
 }
 
-fn inputs(values: &[f64]) -> Inputs {
-    Inputs {
-        q: values[Var::q.index()],
-        qdot: values[Var::qdot.index()],
-        external: ReferenceSample {
-            position: values[Var::q_ref.index()],
-            velocity: values[Var::qdot_ref.index()],
-            acceleration: values[Var::qddot_ref.index()],
-        },
-    }
+fn evaluate(controller: &Controller, t: f64, x: &[f64; 5]) -> Evaluation {
+    let external = ReferenceSample { position: x[2], velocity: x[3], acceleration: x[4] };
+    controller.evaluate(t, x[0], x[1], &external)
 }
 
 impl FrictionController {
     fn sample_time(&self, k: u64) -> f64 {
         self.start_time + k as f64 * self.controller.sample_period()
+    }
+
+    /// The law at the due sample from inputs `x`, evaluated once per sample and input set.
+    fn serve(&mut self, x: [f64; 5]) -> ControlOutput {
+        let k = self.next_sample;
+        match self.served {
+            Some(s) if s.sample == k && s.inputs.map(f64::to_bits) == x.map(f64::to_bits) => {}
+            _ => {
+                let evaluation = evaluate(&self.controller, self.sample_time(k), &x);
+                self.served = Some(Served { sample: k, inputs: x, evaluation });
+            }
+        }
+        self.served.map(|s| *s.evaluation.output()).unwrap_or_default()
     }
 
     fn sample_due_now(&self) -> bool {
@@ -114,7 +127,8 @@ pub struct ControllerState {
     next_sample: u64,
     time: f64,
     held: Option<ControlOutput>,
-    served: Option<(u64, ControlOutput)>,
+    /// Sample index and inputs of the served outputs (their evaluation is recomputed).
+    served: Option<(u64, [f64; 5])>,
 }
 
 impl Model for FrictionController {
@@ -130,14 +144,8 @@ impl Model for FrictionController {
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
         let output = match (self.sample_due_now(), self.held) {
             (false, Some(held)) => held,
-            // At a sample instant (or before the first sample): the law from the inputs now,
-            // at the sample's own time so that doStep's evaluation gives the same bits.
-            _ => {
-                let x = inputs(values);
-                let output = self.controller.control(self.sample_time(self.next_sample), x.q, x.qdot, &x.external);
-                self.served = Some((self.next_sample, output));
-                output
-            }
+            // At a sample instant (or before the first sample): the law from the inputs now.
+            _ => self.serve(inputs(values)),
         };
         let served = [
             (Var::u, output.u),
@@ -189,17 +197,24 @@ impl Model for FrictionController {
                     controller.sample_period()
                 ));
             }
-            // The states advance with the inputs now. If u was read at this instant before the
-            // inputs changed (a Jacobi master), the plant got that u: the observer must see it,
-            // and it holds until the next sample.
+            // The states advance with the inputs now. If u was read at this instant (the usual
+            // case), the plant got that u: the observer is fed it and it holds until the next
+            // sample, also when the inputs changed since (a Jacobi master).
             let output = match self.served {
-                Some((k, served)) if k == next => {
-                    controller
-                        .advance_sample_with_applied_torque(t_k, x.q, x.qdot, &x.external, served.u)
-                        .map_err(StepError::from)?;
+                Some(s) if s.sample == next => {
+                    let now = if s.inputs.map(f64::to_bits) == x.map(f64::to_bits) {
+                        s.evaluation
+                    } else {
+                        evaluate(&controller, t_k, &x)
+                    };
+                    let served = *s.evaluation.output();
+                    controller.commit(t_k, &now, served.u).map_err(StepError::from)?;
                     served
                 }
-                _ => controller.advance_sample(t_k, x.q, x.qdot, &x.external).map_err(StepError::from)?,
+                _ => {
+                    let now = evaluate(&controller, t_k, &x);
+                    controller.commit(t_k, &now, now.output().u).map_err(StepError::from)?
+                }
             };
             held = Some(output);
             next += 1;
@@ -218,7 +233,7 @@ impl Model for FrictionController {
             next_sample: self.next_sample,
             time: self.time,
             held: self.held,
-            served: self.served,
+            served: self.served.map(|s| (s.sample, s.inputs)),
         }
     }
 
@@ -235,7 +250,11 @@ impl Model for FrictionController {
         self.next_sample = state.next_sample;
         self.time = state.time;
         self.held = state.held;
-        self.served = state.served;
+        self.served = state.served.map(|(sample, inputs)| Served {
+            sample,
+            inputs,
+            evaluation: evaluate(&self.controller, self.sample_time(sample), &inputs),
+        });
         Ok(())
     }
 }
