@@ -165,7 +165,7 @@ pub unsafe fn set_debug_logging<M: Model>(c: Fmi2Component, on: Fmi2Boolean, n: 
         let mut names = Vec::with_capacity(n);
         for &p in pointers {
             if p.is_null() {
-                return instance.not_supported("fmi2SetDebugLogging", "a category name is NULL");
+                return instance.refuse("fmi2SetDebugLogging", "a category name is NULL");
             }
             names.push(CStr::from_ptr(p).to_string_lossy().into_owned());
         }
@@ -297,7 +297,7 @@ pub fn no_variables_of_type<M: Model>(c: Fmi2Component, function: &str, mask: u3
         if nvr == 0 {
             Fmi2Status::Ok
         } else {
-            instance.not_supported(function, &format!("{} has no variables of this type", M::INFO.model_identifier))
+            instance.refuse(function, &format!("{} has no variables of this type", M::INFO.model_identifier))
         }
     })
 }
@@ -317,7 +317,7 @@ pub fn set_string<M: Model>(c: Fmi2Component, nvr: usize) -> Fmi2Status {
 
 /// A function whose capability flag is false: an error with the reason.
 pub fn unsupported<M: Model>(c: Fmi2Component, function: &str, mask: u32, why: &str) -> Fmi2Status {
-    guarded::<M>(c, function, mask, |instance| instance.not_supported(function, why))
+    guarded::<M>(c, function, mask, |instance| instance.refuse(function, &format!("not supported: {why}")))
 }
 
 pub fn do_step<M: Model>(c: Fmi2Component, communication_point: f64, step: f64, _no_set_prior: Fmi2Boolean) -> Fmi2Status {
@@ -329,14 +329,14 @@ pub fn do_step<M: Model>(c: Fmi2Component, communication_point: f64, step: f64, 
 pub unsafe fn get_status<M: Model>(c: Fmi2Component, kind: c_int, value: *mut Fmi2Status) -> Fmi2Status {
     guarded::<M>(c, "fmi2GetStatus", state::GET_STATUS, |instance| {
         if value.is_null() {
-            return instance.not_supported("fmi2GetStatus", "value is NULL");
+            return instance.refuse("fmi2GetStatus", "value is NULL");
         }
         match kind {
             FMI2_DO_STEP_STATUS => {
                 instance.logger.error("fmi2GetStatus(fmi2DoStepStatus): no asynchronous step is pending (fmi2DoStep never returns fmi2Pending)");
                 Fmi2Status::Discard
             }
-            _ => instance.not_supported("fmi2GetStatus", &format!("status kind {kind} is not a fmi2Status"))
+            _ => instance.refuse("fmi2GetStatus", &format!("status kind {kind} is not a fmi2Status"))
         }
     })
 }
@@ -346,14 +346,14 @@ pub unsafe fn get_status<M: Model>(c: Fmi2Component, kind: c_int, value: *mut Fm
 pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: c_int, value: *mut f64) -> Fmi2Status {
     guarded::<M>(c, "fmi2GetRealStatus", state::GET_STATUS, |instance| {
         if value.is_null() {
-            return instance.not_supported("fmi2GetRealStatus", "value is NULL");
+            return instance.refuse("fmi2GetRealStatus", "value is NULL");
         }
         match kind {
             FMI2_LAST_SUCCESSFUL_TIME => {
                 *value = instance.last_successful_time();
                 Fmi2Status::Ok
             }
-            _ => instance.not_supported("fmi2GetRealStatus", &format!("status kind {kind} is not a Real status"))
+            _ => instance.refuse("fmi2GetRealStatus", &format!("status kind {kind} is not a Real status"))
         }
     })
 }
@@ -363,7 +363,7 @@ pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: c_int, value: *m
 pub unsafe fn get_boolean_status<M: Model>(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
     guarded::<M>(c, "fmi2GetBooleanStatus", state::GET_STATUS, |instance| {
         if value.is_null() {
-            return instance.not_supported("fmi2GetBooleanStatus", "value is NULL");
+            return instance.refuse("fmi2GetBooleanStatus", "value is NULL");
         }
         match kind {
             // The slave never asks to end the simulation early.
@@ -371,7 +371,7 @@ pub unsafe fn get_boolean_status<M: Model>(c: Fmi2Component, kind: c_int, value:
                 *value = FMI2_FALSE;
                 Fmi2Status::Ok
             }
-            _ => instance.not_supported("fmi2GetBooleanStatus", &format!("status kind {kind} is not a Boolean status"))
+            _ => instance.refuse("fmi2GetBooleanStatus", &format!("status kind {kind} is not a Boolean status"))
         }
     })
 }
@@ -385,7 +385,7 @@ pub fn get_string_status<M: Model>(c: Fmi2Component, kind: c_int) -> Fmi2Status 
 }
 
 pub fn cancel_step<M: Model>(c: Fmi2Component) -> Fmi2Status {
-    guarded::<M>(c, "fmi2CancelStep", state::CANCEL_STEP, |i| i.not_supported("fmi2CancelStep", "no asynchronous step"))
+    guarded::<M>(c, "fmi2CancelStep", state::CANCEL_STEP, |i| i.refuse("fmi2CancelStep", "no asynchronous step"))
 }
 
 /// # Safety
@@ -393,7 +393,7 @@ pub fn cancel_step<M: Model>(c: Fmi2Component) -> Fmi2Status {
 pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     guarded::<M>(c, "fmi2GetFMUstate", state::FMU_STATE, |instance| {
         if state.is_null() {
-            return instance.not_supported("fmi2GetFMUstate", "FMUstate is NULL");
+            return instance.refuse("fmi2GetFMUstate", "FMUstate is NULL");
         }
         let snapshot = instance.snapshot();
         // A non-NULL *FMUstate is an earlier state of ours to overwrite (FMI 2.0, 2.1.8).
@@ -403,7 +403,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
                 existing.serialized = None;
             }
             None if (*state).is_null() => *state = FmuState::<M>::new(snapshot).into_raw(),
-            None => return instance.not_supported("fmi2GetFMUstate", "*FMUstate is neither NULL nor a state of this FMU"),
+            None => return instance.refuse("fmi2GetFMUstate", "*FMUstate is neither NULL nor a state of this FMU"),
         }
         Fmi2Status::Ok
     })
@@ -414,11 +414,11 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
 pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
     guarded::<M>(c, "fmi2SetFMUstate", state::FMU_STATE, |instance| {
         let Some(saved) = FmuState::<M>::from_raw(state) else {
-            return instance.not_supported("fmi2SetFMUstate", "FMUstate is NULL or not a state of this FMU");
+            return instance.refuse("fmi2SetFMUstate", "FMUstate is NULL or not a state of this FMU");
         };
         match instance.restore(&saved.snapshot) {
             Ok(()) => Fmi2Status::Ok,
-            Err(message) => instance.not_supported("fmi2SetFMUstate", &format!("{message}; the instance is unchanged")),
+            Err(message) => instance.refuse("fmi2SetFMUstate", &format!("{message}; the instance is unchanged")),
         }
     })
 }
@@ -428,13 +428,13 @@ pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> 
 pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     guarded::<M>(c, "fmi2FreeFMUstate", state::FMU_STATE, |instance| {
         if state.is_null() {
-            return instance.not_supported("fmi2FreeFMUstate", "FMUstate is NULL");
+            return instance.refuse("fmi2FreeFMUstate", "FMUstate is NULL");
         }
         if (*state).is_null() {
             return Fmi2Status::Ok;
         }
         if FmuState::<M>::from_raw(*state).is_none() {
-            return instance.not_supported("fmi2FreeFMUstate", "*FMUstate is not a state of this FMU");
+            return instance.refuse("fmi2FreeFMUstate", "*FMUstate is not a state of this FMU");
         }
         FmuState::<M>::free_raw(*state);
         *state = std::ptr::null_mut();
@@ -447,17 +447,17 @@ pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuStat
 pub unsafe fn serialized_fmu_state_size<M: Model>(c: Fmi2Component, state: Fmi2FmuState, size: *mut usize) -> Fmi2Status {
     guarded::<M>(c, "fmi2SerializedFMUstateSize", state::FMU_STATE, |instance| {
         let Some(saved) = FmuState::<M>::from_raw(state) else {
-            return instance.not_supported("fmi2SerializedFMUstateSize", "FMUstate is NULL or not a state of this FMU");
+            return instance.refuse("fmi2SerializedFMUstateSize", "FMUstate is NULL or not a state of this FMU");
         };
         if size.is_null() {
-            return instance.not_supported("fmi2SerializedFMUstateSize", "size is NULL");
+            return instance.refuse("fmi2SerializedFMUstateSize", "size is NULL");
         }
         match saved.serialized() {
             Ok(bytes) => {
                 *size = bytes.len();
                 Fmi2Status::Ok
             }
-            Err(message) => instance.not_supported("fmi2SerializedFMUstateSize", &message),
+            Err(message) => instance.refuse("fmi2SerializedFMUstateSize", &message),
         }
     })
 }
@@ -467,14 +467,14 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(c: Fmi2Component, state: Fmi2F
 pub unsafe fn serialize_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Fmi2Status {
     guarded::<M>(c, "fmi2SerializeFMUstate", state::FMU_STATE, |instance| {
         let Some(saved) = FmuState::<M>::from_raw(state) else {
-            return instance.not_supported("fmi2SerializeFMUstate", "FMUstate is NULL or not a state of this FMU");
+            return instance.refuse("fmi2SerializeFMUstate", "FMUstate is NULL or not a state of this FMU");
         };
         let serialized = match saved.serialized() {
             Ok(b) => b,
-            Err(message) => return instance.not_supported("fmi2SerializeFMUstate", &message),
+            Err(message) => return instance.refuse("fmi2SerializeFMUstate", &message),
         };
         if size != serialized.len() {
-            return instance.not_supported(
+            return instance.refuse(
                 "fmi2SerializeFMUstate",
                 &format!("size = {size}, but the state takes {} bytes (fmi2SerializedFMUstateSize)", serialized.len()),
             );
@@ -493,7 +493,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuStat
 pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, state: *mut Fmi2FmuState) -> Fmi2Status {
     guarded::<M>(c, "fmi2DeSerializeFMUstate", state::FMU_STATE, |instance| {
         if state.is_null() {
-            return instance.not_supported("fmi2DeSerializeFMUstate", "FMUstate is NULL");
+            return instance.refuse("fmi2DeSerializeFMUstate", "FMUstate is NULL");
         }
         let input = match slice(instance, "fmi2DeSerializeFMUstate", "serializedState", bytes as *const u8, size) {
             Ok(input) => input,
@@ -501,7 +501,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fm
         };
         let snapshot = match fmu_state::deserialize::<M>(input) {
             Ok(snapshot) => snapshot,
-            Err(message) => return instance.not_supported("fmi2DeSerializeFMUstate", &format!("invalid state: {message}")),
+            Err(message) => return instance.refuse("fmi2DeSerializeFMUstate", &format!("invalid state: {message}")),
         };
         match FmuState::<M>::from_raw(*state) {
             Some(existing) => {
@@ -509,7 +509,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fm
                 existing.serialized = None;
             }
             None if (*state).is_null() => *state = FmuState::<M>::new(snapshot).into_raw(),
-            None => return instance.not_supported("fmi2DeSerializeFMUstate", "*FMUstate is neither NULL nor a state of this FMU"),
+            None => return instance.refuse("fmi2DeSerializeFMUstate", "*FMUstate is neither NULL nor a state of this FMU"),
         }
         Fmi2Status::Ok
     })

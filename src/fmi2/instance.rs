@@ -335,7 +335,8 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    pub fn not_supported(&self, function: &str, why: &str) -> Fmi2Status {
-        self.error(&format!("{function}: not supported: {why}"))
+    /// Refuses a call: logs `function: why` and returns fmi2Error; nothing changes.
+    pub fn refuse(&self, function: &str, why: &str) -> Fmi2Status {
+        self.error(&format!("{function}: {why}"))
     }
 }
