@@ -21,7 +21,7 @@ for _name, _p in probes.PROBES.items():
     GROUPS[_p.group].append(_name)
 
 MAIN_TIMEOUT = 90
-ISOLATED_TIMEOUT = 15
+ISOLATED_TIMEOUT = 60  # generous: a hang still fails, a slow CI machine does not
 
 
 @pytest.fixture(scope="session")
