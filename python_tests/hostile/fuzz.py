@@ -25,6 +25,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
 from hostile import fmi, table as T  # noqa: E402
 from hostile.fmi import OK, WARNING, DISCARD, ERROR, sname  # noqa: E402
+from hostile.probes import capability_refusal  # noqa: E402
 
 NAN, INF = float("nan"), float("inf")
 
@@ -129,7 +130,7 @@ class Fuzzer:
             if status != ERROR:
                 raise Violation(f"{fn} in state {m.state} (illegal) returned {sname(status)}, expected Error")
             return False
-        if capability_refused(self.fmu, fn):
+        if capability_refusal(self.fmu, fn):
             if status != ERROR:
                 raise Violation(f"{fn}: capability false, returned {sname(status)}, expected Error")
             return False
@@ -477,7 +478,7 @@ class Fuzzer:
             h = c_void_p()
             s = inst.call("fmi2FreeFMUstate", byref(h))
             self.record("fmi2FreeFMUstate", s, log, "fmi2FreeFMUstate(&NULL)")
-            if m.state in T.LEGAL["fmi2FreeFMUstate"] and not capability_refused(self.fmu, "fmi2FreeFMUstate"):
+            if m.state in T.LEGAL["fmi2FreeFMUstate"] and not capability_refusal(self.fmu, "fmi2FreeFMUstate"):
                 if s not in (OK, ERROR):
                     raise Violation(f"fmi2FreeFMUstate(&NULL) returned {sname(s)}")
             return
@@ -551,18 +552,6 @@ NATURAL = {
 }
 
 
-def capability_refused(fmu, fn):
-    if fn in ("fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate"):
-        return not fmu.can_get_set_state
-    if fn in ("fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate"):
-        return not (fmu.can_get_set_state and fmu.can_serialize)
-    if fn == "fmi2GetDirectionalDerivative":
-        return not fmu.md.coSimulation.providesDirectionalDerivative
-    if fn == "fmi2SetRealInputDerivatives":
-        return not fmu.md.coSimulation.canInterpolateInputs
-    if fn == "fmi2GetRealOutputDerivatives":
-        return not (fmu.md.coSimulation.maxOutputDerivativeOrder or 0)
-    return fn == "fmi2CancelStep"
 
 
 FUNCTIONS, WEIGHTS = zip(*[

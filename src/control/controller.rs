@@ -208,7 +208,6 @@ pub struct FrictionController {
     observer: FrictionStateObserver,
     approximation: ApproximationErrorEstimator,
     rfnn: Rfnn,
-    initial_rfnn: Rfnn,
 }
 
 impl Evaluation {
@@ -244,16 +243,7 @@ impl FrictionController {
             observer: FrictionStateObserver::new(&params.nominal, params.k1, params.sample_period),
             approximation: ApproximationErrorEstimator::new(params.eta),
             rfnn,
-            initial_rfnn: rfnn,
         })
-    }
-
-    /// Back to the initial state (same parameters, same seed).
-    pub fn reset(&mut self) {
-        self.surface = SlidingSurface::new(self.params.c1, self.params.c2);
-        self.observer.set_auxiliary(0.0);
-        self.approximation = ApproximationErrorEstimator::new(self.params.eta);
-        self.rfnn = self.initial_rfnn;
     }
 
     pub fn params(&self) -> &ControllerParams {
@@ -268,14 +258,6 @@ impl FrictionController {
     /// Integral of e at the current sample (rad.s).
     pub fn error_integral(&self) -> f64 {
         self.surface.error_integral()
-    }
-    /// Observer state w (rad).
-    pub fn observer_auxiliary(&self) -> f64 {
-        self.observer.auxiliary()
-    }
-    /// The RFNN (parameters and memory).
-    pub fn rfnn(&self) -> &Rfnn {
-        &self.rfnn
     }
 
     /// Evaluates the law at the sample instant `t` from the states now; changes nothing.
@@ -363,20 +345,6 @@ impl FrictionController {
         self.commit(t, &evaluation, evaluation.output.u)
     }
 
-    /// As [`advance_sample`](Self::advance_sample), but the observer is fed `applied_torque`,
-    /// the torque that actually acted on the plant over the coming sample (if it differs from the
-    /// controller's own command, e.g. an external limiter).
-    pub fn advance_sample_with_applied_torque(
-        &mut self,
-        t: f64,
-        q: f64,
-        qdot: f64,
-        external: &ReferenceSample,
-        applied_torque: f64,
-    ) -> Result<ControlOutput, String> {
-        let evaluation = self.evaluate(t, q, qdot, external);
-        self.commit(t, &evaluation, applied_torque)
-    }
 
     /// Advances every state by one sample from `ev`, an [`evaluate`](Self::evaluate) of this
     /// state at `t`, with `applied_torque` fed to the observer. Returns `ev`'s output.

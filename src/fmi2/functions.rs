@@ -350,7 +350,8 @@ pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: c_int, value: *m
         }
         match kind {
             FMI2_LAST_SUCCESSFUL_TIME => {
-                *value = instance.last_successful_time();
+                // The instance's time is the end of the last successful doStep.
+                *value = instance.time();
                 Fmi2Status::Ok
             }
             _ => instance.refuse("fmi2GetRealStatus", &format!("status kind {kind} is not a Real status"))

@@ -281,11 +281,6 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Last successful communication point, for fmi2GetRealStatus(fmi2LastSuccessfulTime).
-    pub fn last_successful_time(&self) -> f64 {
-        self.time
-    }
-
     /// Everything that determines the future, for fmi2GetFMUstate.
     pub fn snapshot(&self) -> Snapshot<M::State> {
         Snapshot {
