@@ -31,9 +31,10 @@ impl<T: Into<String>> From<T> for StepError {
     }
 }
 
-/// Warnings a model wants logged (once, at the model's discretion).
+/// Warnings a model raises during a step. Each topic (a number below 32, one per kind of
+/// warning) is logged once per instance; the step that raises one returns a warning status.
 pub trait Warn {
-    fn warn(&mut self, message: &str);
+    fn warn(&mut self, topic: u32, message: &str);
 }
 
 pub trait Model: Sized + Send + 'static {
@@ -60,6 +61,12 @@ pub trait Model: Sized + Send + 'static {
 
     /// Advances the internal state from `time` by `step` with the inputs in `values` held.
     fn do_step(&mut self, values: &[f64], time: f64, step: f64, warn: &mut dyn Warn) -> Result<(), StepError>;
+
+    /// Takes new values of tunable parameters after initialisation (the glue has already checked
+    /// that only tunable parameters changed), effective from the next sample or step; the
+    /// evolving state is kept. An error names the offending parameter and its value; the glue
+    /// then restores the old values, so the model must be left as it was.
+    fn retune(&mut self, values: &[f64]) -> Result<(), String>;
 
     /// The evolving state, for fmi2GetFMUstate.
     fn save_state(&self) -> Self::State;

@@ -100,6 +100,16 @@ impl Default for ControllerParams {
 }
 
 impl ControllerParams {
+    /// The RFNN learning rates per second (`rfnn_lr_*`).
+    pub fn learning_rates(&self) -> LearningRates {
+        LearningRates {
+            output_weight: self.rfnn_lr_w,
+            centre: self.rfnn_lr_m,
+            width: self.rfnn_lr_sigma,
+            recurrent: self.rfnn_lr_r,
+        }
+    }
+
     /// Checks every parameter; the message names the first offending one by its interface name.
     pub fn validate(&self) -> Result<(), String> {
         Mode::try_from(self.mode)?;
@@ -224,12 +234,7 @@ impl FrictionController {
             RfnnConfig {
                 error_scale: params.rfnn_e_scale,
                 error_rate_scale: params.rfnn_edot_scale,
-                rates: LearningRates {
-                    output_weight: params.rfnn_lr_w,
-                    centre: params.rfnn_lr_m,
-                    width: params.rfnn_lr_sigma,
-                    recurrent: params.rfnn_lr_r,
-                },
+                rates: params.learning_rates(),
                 signal: params.rfnn_learning_signal,
             },
             params.rfnn_seed,
@@ -244,6 +249,38 @@ impl FrictionController {
             approximation: ApproximationErrorEstimator::new(params.eta),
             rfnn,
         })
+    }
+
+    /// Changes the tunable parameters (c1, c2, beta, k1, eta, u_max, the RFNN learning rates)
+    /// from the next sample on, keeping every state (integral of e, w, U_hat, RFNN weights and
+    /// memory). Refuses a change of any other parameter, or an invalid value, naming it; the
+    /// controller is then unchanged.
+    pub fn retune(&mut self, params: ControllerParams) -> Result<(), String> {
+        params.validate()?;
+        let fixed_part = ControllerParams {
+            c1: self.params.c1,
+            c2: self.params.c2,
+            beta: self.params.beta,
+            k1: self.params.k1,
+            eta: self.params.eta,
+            u_max: self.params.u_max,
+            rfnn_lr_w: self.params.rfnn_lr_w,
+            rfnn_lr_m: self.params.rfnn_lr_m,
+            rfnn_lr_sigma: self.params.rfnn_lr_sigma,
+            rfnn_lr_r: self.params.rfnn_lr_r,
+            ..params
+        };
+        if fixed_part != self.params {
+            return Err("only c1, c2, beta, k1, eta, u_max and the RFNN learning rates can change after initialization".into());
+        }
+        self.params = params;
+        self.gains = SlidingModeGains { c1: params.c1, c2: params.c2, beta: params.beta };
+        self.surface.c1 = params.c1;
+        self.surface.c2 = params.c2;
+        self.observer.set_gain(params.k1);
+        self.approximation.eta = params.eta;
+        self.rfnn.config.rates = params.learning_rates();
+        Ok(())
     }
 
     pub fn params(&self) -> &ControllerParams {
@@ -342,14 +379,21 @@ impl FrictionController {
         external: &ReferenceSample,
     ) -> Result<ControlOutput, String> {
         let evaluation = self.evaluate(t, q, qdot, external);
-        self.commit(t, &evaluation, evaluation.output.u)
+        self.commit(t, &evaluation, evaluation.output.u, evaluation.output.u_unsaturated)
     }
 
 
     /// Advances every state by one sample from `ev`, an [`evaluate`](Self::evaluate) of this
-    /// state at `t`, with `applied_torque` fed to the observer. Returns `ev`'s output.
+    /// state at `t`, with `applied_torque` fed to the observer and `applied_unsaturated` (the law
+    /// behind the applied torque) deciding the anti-windup. Returns `ev`'s output.
     #[inline]
-    pub fn commit(&mut self, t: f64, ev: &Evaluation, applied_torque: f64) -> Result<ControlOutput, String> {
+    pub fn commit(
+        &mut self,
+        t: f64,
+        ev: &Evaluation,
+        applied_torque: f64,
+        applied_unsaturated: f64,
+    ) -> Result<ControlOutput, String> {
         let h = self.params.sample_period;
         let u_max = self.params.u_max;
         let out = &ev.output;
@@ -361,7 +405,7 @@ impl FrictionController {
             ));
         }
         let mut next = *self;
-        next.surface.advance(&ev.error, h, out.u_unsaturated, u_max);
+        next.surface.advance(&ev.error, h, applied_unsaturated, u_max);
         next.observer.advance(&ObserverInputs {
             velocity: ev.velocity,
             error: out.e,
@@ -374,12 +418,12 @@ impl FrictionController {
             approximation_error: out.u_hat,
         });
         if self.mode.uses_estimators() {
-            next.approximation.advance(out.s, h, out.u_unsaturated, u_max);
+            next.approximation.advance(out.s, h, applied_unsaturated, u_max);
             let delta = match self.rfnn.config.signal {
                 LearningSignal::TrackingError => out.e,
                 LearningSignal::SlidingVariable => out.s,
             };
-            let learn = integration_allowed(out.u_unsaturated, u_max, delta);
+            let learn = integration_allowed(applied_unsaturated, u_max, delta);
             next.rfnn.end_sample(&ev.rfnn_pass, delta, h, learn);
         }
         if let Err(state) = next.check_finite() {

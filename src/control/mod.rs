@@ -7,12 +7,15 @@
 //! - [`observer`]: the robust friction state observer (eqs. 37-38, misprint 2);
 //! - [`rfnn`]: the 2-5-5-1 recurrent fuzzy neural network and its learning law (eqs. 21-33);
 //! - [`adaptive`]: the approximation-error estimator (eq. 41, misprint 3);
-//! - [`controller`]: [`FrictionController`], everything tied together per sample.
+//! - [`controller`]: [`FrictionController`], everything tied together per sample;
+//! - [`prediction`], [`delayed`]: the one-sample computation delay with a predicted shaft state.
 
 pub mod adaptive;
 pub mod controller;
+pub mod delayed;
 pub mod laws;
 pub mod observer;
+pub mod prediction;
 pub mod reference;
 pub mod rfnn;
 pub mod sliding_surface;

@@ -101,6 +101,12 @@ impl FrictionStateObserver {
         self.auxiliary
     }
 
+    /// Changes k1 of eq. 37 (a tuned gain); w is kept.
+    #[inline]
+    pub fn set_gain(&mut self, k1: f64) {
+        self.k1 = k1;
+    }
+
     /// Sets w (rad), e.g. for a test or an initialisation.
     #[inline]
     pub fn set_auxiliary(&mut self, w: f64) {

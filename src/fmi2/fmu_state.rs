@@ -17,7 +17,7 @@ use super::state::State;
 use crate::model::Model;
 
 const MAGIC: &[u8; 8] = b"FRFMUST\0";
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Everything that determines an instance's future.
 #[derive(Clone, Serialize, Deserialize)]
@@ -27,7 +27,8 @@ pub struct Snapshot<S> {
     pub start_time: f64,
     pub stop_time: Option<f64>,
     pub time: f64,
-    pub warned: bool,
+    /// Warning topics already logged (bit set).
+    pub warned: u32,
     pub model: Option<S>,
 }
 

@@ -22,8 +22,8 @@ pub struct Instance<M: Model> {
     start_time: f64,
     stop_time: Option<f64>,
     time: f64,
-    /// A warning from the model is logged once per instance, not once per step.
-    warned: bool,
+    /// Warning topics already logged: each is logged once per instance, not once per step.
+    warned: u32,
 }
 
 /// Relative tolerance on currentCommunicationPoint against the instance's time.
@@ -31,15 +31,16 @@ const TIME_TOLERANCE: f64 = 1e-9;
 
 struct StepWarnings<'a> {
     logger: &'a Logger,
-    warned: &'a mut bool,
+    warned: &'a mut u32,
     raised: bool,
 }
 
 impl Warn for StepWarnings<'_> {
-    fn warn(&mut self, message: &str) {
-        if !*self.warned {
+    fn warn(&mut self, topic: u32, message: &str) {
+        let bit = 1u32 << (topic % 32);
+        if *self.warned & bit == 0 {
             self.logger.warning(&format!("fmi2DoStep: {message} (logged once)"));
-            *self.warned = true;
+            *self.warned |= bit;
         }
         self.raised = true;
     }
@@ -64,7 +65,7 @@ impl<M: Model> Instance<M> {
             start_time: 0.0,
             stop_time: None,
             time: 0.0,
-            warned: false,
+            warned: 0,
         }
     }
 
@@ -148,7 +149,7 @@ impl<M: Model> Instance<M> {
         self.start_time = 0.0;
         self.stop_time = None;
         self.time = 0.0;
-        self.warned = false;
+        self.warned = 0;
         self.state = State::Instantiated;
         self.logger.event("reset");
         Fmi2Status::Ok
@@ -229,8 +230,17 @@ impl<M: Model> Instance<M> {
                 return self.error(&format!("{function}: {} = {value} is not finite; value not changed", v.name));
             }
         }
+        let tunes = initialized && vrs.iter().any(|&vr| M::INFO.variables[vr as usize].causality == Causality::Parameter);
+        // Only a tuning (rare) keeps the old values, to put them back if the model refuses.
+        let previous = tunes.then(|| self.values.clone());
         for (&vr, &value) in vrs.iter().zip(values) {
             self.values[vr as usize] = value;
+        }
+        if let (Some(previous), Some(model)) = (previous, self.model.as_mut()) {
+            if let Err(message) = model.retune(&self.values) {
+                self.values = previous;
+                return self.error(&format!("{function}: {message}; the old values are kept"));
+            }
         }
         if !vrs.is_empty() {
             self.outputs_stale = true;

@@ -22,6 +22,9 @@ macro_rules! inert_model {
             fn do_step(&mut self, _values: &[f64], _time: f64, _step: f64, _warn: &mut dyn Warn) -> Result<(), StepError> {
                 Ok(())
             }
+            fn retune(&mut self, _values: &[f64]) -> Result<(), String> {
+                Ok(())
+            }
             fn save_state(&self) {}
             fn restore_state(&mut self, _state: &()) -> Result<(), String> {
                 Ok(())

@@ -5,12 +5,19 @@
 //! point (direct feedthrough); between sample instants they hold the last sample's values.
 //! doStep runs every sample that falls due in `[t, t + h)` once, with the inputs held as set
 //! at `t`, so a communication step of sample_period/4 gives the same loop as sample_period.
+//!
+//! With `computation_delay = 1` ([`ComputationDelay`]) no output depends on the inputs at the
+//! same instant: the sample at t_k, run by the doStep that starts at t_k, computes the command
+//! for `[t_k+1, t_k+2)` from the inputs set at t_k, which is served from t_k+1 on. The first
+//! command, on `[t_0, t_1)`, is the law from the inputs as they stand at the end of
+//! initialisation.
 
 mod variables;
 
 pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 
 use crate::control::controller::{ControlOutput, ControllerParams, Evaluation, FrictionController as Controller};
+use crate::control::delayed::ComputationDelay;
 use crate::control::reference::ReferenceSample;
 use crate::control::rfnn::LearningSignal;
 use crate::model::{Model, StepError, Warn};
@@ -25,8 +32,14 @@ pub struct FrictionController {
     time: f64,
     /// Outputs of the last sample that ran, held until the next one.
     held: Option<ControlOutput>,
-    /// The law as served at a sample instant before its doStep: what the master took.
+    /// The law as served at a sample instant before its doStep: what the master took
+    /// (computation_delay = 0).
     served: Option<Served>,
+    /// The predictor and the command in force (computation_delay = 1).
+    delay: Option<ComputationDelay>,
+    /// Counts parameter changes after initialisation: a served evaluation of an older tuning
+    /// is evaluated again when read.
+    tuning: u32,
 }
 
 /// The evaluation behind the outputs served at sample `sample`, from `inputs`.
@@ -34,8 +47,13 @@ pub struct FrictionController {
 struct Served {
     sample: u64,
     inputs: [f64; 5],
+    tuning: u32,
     evaluation: Evaluation,
 }
+
+/// Warning topics (each logged once per instance).
+const SLOW_MASTER: u32 = 0;
+const CALL_ORDER: u32 = 1;
 
 /// Most samples one doStep may run (about 3 s of work): a longer step is refused, not hung on.
 const MAX_SAMPLES_PER_STEP: f64 = 1e7;
@@ -92,9 +110,20 @@ fn inputs(values: &[f64]) -> [f64; 5] {
     [Var::q, Var::qdot, Var::q_ref, Var::qdot_ref, Var::qddot_ref].map(|v| values[v.index()])
 }
 
+fn external_reference(x: &[f64; 5]) -> ReferenceSample {
+    ReferenceSample { position: x[2], velocity: x[3], acceleration: x[4] }
+}
+
 fn evaluate(controller: &Controller, t: f64, x: &[f64; 5]) -> Evaluation {
-    let external = ReferenceSample { position: x[2], velocity: x[3], acceleration: x[4] };
-    controller.evaluate(t, x[0], x[1], &external)
+    controller.evaluate(t, x[0], x[1], &external_reference(x))
+}
+
+fn computation_delay(values: &[f64]) -> Result<bool, String> {
+    match integer("computation_delay", values[Var::computation_delay.index()])? {
+        0 => Ok(false),
+        1 => Ok(true),
+        other => Err(format!("computation_delay = {other} must be 0 (none, direct feedthrough) or 1 (one sample, predicted)")),
+    }
 }
 
 impl FrictionController {
@@ -106,10 +135,10 @@ impl FrictionController {
     fn serve(&mut self, x: [f64; 5]) -> ControlOutput {
         let k = self.next_sample;
         match self.served {
-            Some(s) if s.sample == k && s.inputs.map(f64::to_bits) == x.map(f64::to_bits) => {}
+            Some(s) if s.sample == k && s.tuning == self.tuning && same_inputs(&s.inputs, &x) => {}
             _ => {
                 let evaluation = evaluate(&self.controller, self.sample_time(k), &x);
-                self.served = Some(Served { sample: k, inputs: x, evaluation });
+                self.served = Some(Served { sample: k, inputs: x, tuning: self.tuning, evaluation });
             }
         }
         self.served.map(|s| *s.evaluation.output()).unwrap_or_default()
@@ -118,6 +147,43 @@ impl FrictionController {
     fn sample_due_now(&self) -> bool {
         same_instant(self.sample_time(self.next_sample), self.time)
     }
+
+    /// Sample `k` at `t_k` without delay: the states advance with the inputs `x` now. If u was
+    /// read at this instant (the usual case), the plant got that u: the observer is fed it and
+    /// it holds until the next sample, also when the inputs changed since. That change is the
+    /// Jacobi pattern (u read before the inputs of its instant were set), which is reported.
+    fn undelayed_sample(
+        &self,
+        controller: &mut Controller,
+        k: u64,
+        t_k: f64,
+        x: &[f64; 5],
+        warn: &mut dyn Warn,
+    ) -> Result<ControlOutput, StepError> {
+        match self.served {
+            Some(s) if s.sample == k => {
+                let unchanged = same_inputs(&s.inputs, x);
+                if !unchanged {
+                    warn.warn(CALL_ORDER, &format!(
+                        "u was read at t = {t_k} before the inputs of that instant were set (they changed between the read and doStep): this master exchanges values Jacobi-style, so u reaches the plant one communication step late and the observer modes (mode 1, 2) may chatter; set computation_delay = 1 for a controller built for that delay"
+                    ));
+                }
+                let now = if unchanged && s.tuning == self.tuning { s.evaluation } else { evaluate(controller, t_k, x) };
+                let served = *s.evaluation.output();
+                controller.commit(t_k, &now, served.u, now.output().u_unsaturated).map_err(StepError::from)?;
+                Ok(served)
+            }
+            _ => {
+                let now = evaluate(controller, t_k, x);
+                let out = *now.output();
+                controller.commit(t_k, &now, out.u, out.u_unsaturated).map_err(StepError::from)
+            }
+        }
+    }
+}
+
+fn same_inputs(a: &[f64; 5], b: &[f64; 5]) -> bool {
+    a.map(f64::to_bits) == b.map(f64::to_bits)
 }
 
 /// What evolves: the controller with its estimators and RFNN, the sample phase, the held outputs.
@@ -129,6 +195,7 @@ pub struct ControllerState {
     held: Option<ControlOutput>,
     /// Sample index and inputs of the served outputs (their evaluation is recomputed).
     served: Option<(u64, [f64; 5])>,
+    delay: Option<ComputationDelay>,
 }
 
 impl Model for FrictionController {
@@ -138,14 +205,29 @@ impl Model for FrictionController {
 
     fn new(values: &[f64], start_time: f64) -> Result<Self, String> {
         let controller = Controller::new(parameters(values)?)?;
-        Ok(FrictionController { controller, start_time, next_sample: 0, time: start_time, held: None, served: None })
+        let x = inputs(values);
+        let delay = computation_delay(values)?
+            .then(|| ComputationDelay::new(&controller, start_time, x[0], x[1], &external_reference(&x)));
+        Ok(FrictionController {
+            controller,
+            start_time,
+            next_sample: 0,
+            time: start_time,
+            held: None,
+            served: None,
+            delay,
+            tuning: 0,
+        })
     }
 
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
-        let output = match (self.sample_due_now(), self.held) {
-            (false, Some(held)) => held,
-            // At a sample instant (or before the first sample): the law from the inputs now.
-            _ => self.serve(inputs(values)),
+        let output = match (self.held, self.delay) {
+            (Some(held), _) if !self.sample_due_now() => held,
+            // At a sample instant (or before the first sample), delayed: the command computed at
+            // the previous sample, whatever the inputs now.
+            (_, Some(delay)) => *delay.command(),
+            // Undelayed: the law from the inputs now.
+            (_, None) => self.serve(inputs(values)),
         };
         let served = [
             (Var::u, output.u),
@@ -185,6 +267,7 @@ impl Model for FrictionController {
         let mut next = self.next_sample;
         let mut held = self.held;
         let mut controller = self.controller;
+        let mut delay = self.delay;
         // Every sample due in [time, end): those after `time` see the inputs held from `time`.
         loop {
             let t_k = self.sample_time(next);
@@ -192,29 +275,21 @@ impl Model for FrictionController {
                 break;
             }
             if t_k > time && !same_instant(t_k, time) {
-                warn.warn(&format!(
+                warn.warn(SLOW_MASTER, &format!(
                     "sample at t = {t_k} falls inside the communication step [{time}, {end}]: it uses the inputs of t = {time} (the master samples slower than sample_period = {})",
                     controller.sample_period()
                 ));
             }
-            // The states advance with the inputs now. If u was read at this instant (the usual
-            // case), the plant got that u: the observer is fed it and it holds until the next
-            // sample, also when the inputs changed since (a Jacobi master).
-            let output = match self.served {
-                Some(s) if s.sample == next => {
-                    let now = if s.inputs.map(f64::to_bits) == x.map(f64::to_bits) {
-                        s.evaluation
-                    } else {
-                        evaluate(&controller, t_k, &x)
-                    };
-                    let served = *s.evaluation.output();
-                    controller.commit(t_k, &now, served.u).map_err(StepError::from)?;
-                    served
+            let output = match delay.as_mut() {
+                Some(delay) => {
+                    // The command in force on [t_k, t_k+1); the sample computes the next one.
+                    let acting = *delay.command();
+                    let t_next = self.sample_time(next + 1);
+                    let external = external_reference(&x);
+                    delay.sample(&mut controller, t_k, t_next, x[0], x[1], &external).map_err(StepError::from)?;
+                    acting
                 }
-                _ => {
-                    let now = evaluate(&controller, t_k, &x);
-                    controller.commit(t_k, &now, now.output().u).map_err(StepError::from)?
-                }
+                None => self.undelayed_sample(&mut controller, next, t_k, &x, warn)?,
             };
             held = Some(output);
             next += 1;
@@ -223,7 +298,14 @@ impl Model for FrictionController {
         self.controller = controller;
         self.next_sample = next;
         self.held = held;
+        self.delay = delay;
         self.time = end;
+        Ok(())
+    }
+
+    fn retune(&mut self, values: &[f64]) -> Result<(), String> {
+        self.controller.retune(parameters(values)?)?;
+        self.tuning = self.tuning.wrapping_add(1);
         Ok(())
     }
 
@@ -234,6 +316,7 @@ impl Model for FrictionController {
             time: self.time,
             held: self.held,
             served: self.served.map(|s| (s.sample, s.inputs)),
+            delay: self.delay,
         }
     }
 
@@ -246,13 +329,21 @@ impl Model for FrictionController {
             return Err(format!("saved time {} is not finite", state.time));
         }
         state.controller.check_finite().map_err(|what| format!("saved {what} is not finite"))?;
+        if state.delay.is_some() != self.delay.is_some() {
+            return Err("the saved computation delay differs from the parameter computation_delay".into());
+        }
+        if !state.delay.is_none_or(|d| d.is_finite()) {
+            return Err("saved predictor state is not finite".into());
+        }
         self.controller = state.controller;
         self.next_sample = state.next_sample;
         self.time = state.time;
         self.held = state.held;
+        self.delay = state.delay;
         self.served = state.served.map(|(sample, inputs)| Served {
             sample,
             inputs,
+            tuning: self.tuning,
             evaluation: evaluate(&self.controller, self.sample_time(sample), &inputs),
         });
         Ok(())

@@ -67,34 +67,36 @@ crate::declare_variables! {
         .description("Nominal Stribeck velocity (> 0)");
     stribeck_exponent: Real, Parameter, Fixed => .unit("1").start(2.0)
         .description("Nominal exponent i of eq. 4 (> 0)");
-    c1: Real, Parameter, Fixed => .unit("1/s").start(2.0)
+    c1: Real, Parameter, Tunable => .unit("1/s").start(2.0)
         .description("Sliding surface gain (> 0)");
-    c2: Real, Parameter, Fixed => .unit("1/s2").start(1.0)
+    c2: Real, Parameter, Tunable => .unit("1/s2").start(1.0)
         .description("Sliding surface integral gain (>= 0)");
-    beta: Real, Parameter, Fixed => .unit("N.m.s/rad").start(60.0)
+    beta: Real, Parameter, Tunable => .unit("N.m.s/rad").start(60.0)
         .description("Reaching gain (> 0; about [35, 120] works at a 4 ms sample)");
-    k1: Real, Parameter, Fixed => .unit("1").start(0.0)
+    k1: Real, Parameter, Tunable => .unit("1").start(0.0)
         .description("Observer gain of eq. 37 (>= 0)");
-    eta: Real, Parameter, Fixed => .unit("N.m/rad").start(2000.0)
+    eta: Real, Parameter, Tunable => .unit("N.m/rad").start(2000.0)
         .description("Adaptation gain of eq. 41 (>= 0)");
-    u_max: Real, Parameter, Fixed => .unit("N.m").start(3.0)
+    u_max: Real, Parameter, Tunable => .unit("N.m").start(3.0)
         .description("Actuator saturation (> 0)");
     rfnn_e_scale: Real, Parameter, Fixed => .unit("rad").start(1e-3)
         .description("RFNN input normalisation of e (> 0)");
     rfnn_edot_scale: Real, Parameter, Fixed => .unit("rad/s").start(1e-2)
         .description("RFNN input normalisation of edot (> 0)");
-    rfnn_lr_w: Real, Parameter, Fixed => .unit("1").start(1e4)
+    rfnn_lr_w: Real, Parameter, Tunable => .unit("1").start(1e4)
         .description("RFNN learning rate of the output weights, per second (>= 0)");
-    rfnn_lr_m: Real, Parameter, Fixed => .unit("1").start(1.0)
+    rfnn_lr_m: Real, Parameter, Tunable => .unit("1").start(1.0)
         .description("RFNN learning rate of the membership centres, per second (>= 0)");
-    rfnn_lr_sigma: Real, Parameter, Fixed => .unit("1").start(1.0)
+    rfnn_lr_sigma: Real, Parameter, Tunable => .unit("1").start(1.0)
         .description("RFNN learning rate of the membership widths, per second (>= 0)");
-    rfnn_lr_r: Real, Parameter, Fixed => .unit("1").start(1.0)
+    rfnn_lr_r: Real, Parameter, Tunable => .unit("1").start(1.0)
         .description("RFNN learning rate of the recurrent weights, per second (>= 0)");
     rfnn_seed: Integer, Parameter, Fixed => .start(0.0)
         .description("Seed of the RFNN initialisation");
     rfnn_learning_signal: Integer, Parameter, Fixed => .start(0.0)
         .description("Output error delta of the RFNN learning law: 0 = e (gradient of e^2/2, eq. 29), 1 = s; not in the contract v1");
+    computation_delay: Integer, Parameter, Fixed => .start(0.0).min(0.0).max(1.0)
+        .description("0 = u at t_k from the inputs set at t_k (direct feedthrough); 1 = u served on [t_k, t_k+1) computed at t_k-1 from the inputs set then, at the plant state predicted one sample ahead: no direct feedthrough, the same trajectory in Gauss-Seidel and Jacobi masters");
 }
 
 pub const INFO: ModelInfo = ModelInfo {

@@ -98,6 +98,19 @@ impl Model for LuGreBallScrew {
         Ok(())
     }
 
+    fn retune(&mut self, values: &[f64]) -> Result<(), String> {
+        // Friction changes from the next step on; the shaft state (z included) is kept, and so is
+        // the integrator's step memory, under the error scale of the new parameters.
+        let friction = lugre_params_from!(values, Var);
+        friction.validate(LuGreParams::NAMES)?;
+        let plant = BallScrew { friction, ..self.plant };
+        let mut integrator = Dopri5::new(self.integrator.tolerance(), plant.state_scale());
+        integrator.set_memory(self.integrator.memory())?;
+        self.plant = plant;
+        self.integrator = integrator;
+        Ok(())
+    }
+
     fn save_state(&self) -> PlantState {
         PlantState { shaft: self.state, integrator: self.integrator.memory() }
     }

@@ -21,19 +21,19 @@ crate::declare_variables! {
         .description("Encoder reading: q quantised to 2*pi/encoder_counts; equals q when encoder_counts = 0");
     J: Real, Parameter, Fixed => .unit("kg.m2").start(0.246)
         .description("Inertia of the shaft (> 0)");
-    sigma0: Real, Parameter, Fixed => .unit("N.m/rad").start(86.4)
+    sigma0: Real, Parameter, Tunable => .unit("N.m/rad").start(86.4)
         .description("Bristle stiffness (> 0)");
-    sigma1: Real, Parameter, Fixed => .unit("N.m.s/rad").start(4.7)
+    sigma1: Real, Parameter, Tunable => .unit("N.m.s/rad").start(4.7)
         .description("Bristle damping (>= 0)");
-    sigma2: Real, Parameter, Fixed => .unit("N.m.s/rad").start(0.05)
+    sigma2: Real, Parameter, Tunable => .unit("N.m.s/rad").start(0.05)
         .description("Viscous friction (>= 0; not in the paper's Table 1)");
-    T_c: Real, Parameter, Fixed => .unit("N.m").start(0.088)
+    T_c: Real, Parameter, Tunable => .unit("N.m").start(0.088)
         .description("Coulomb friction (0 < T_c <= T_s)");
-    T_s: Real, Parameter, Fixed => .unit("N.m").start(0.11)
+    T_s: Real, Parameter, Tunable => .unit("N.m").start(0.11)
         .description("Stiction level (>= T_c)");
-    qdot_s: Real, Parameter, Fixed => .unit("rad/s").start(0.056)
+    qdot_s: Real, Parameter, Tunable => .unit("rad/s").start(0.056)
         .description("Stribeck velocity (> 0)");
-    stribeck_exponent: Real, Parameter, Fixed => .unit("1").start(2.0)
+    stribeck_exponent: Real, Parameter, Tunable => .unit("1").start(2.0)
         .description("Exponent i of eq. 4 (> 0)");
     q0: Real, Parameter, Fixed => .unit("rad").start(0.0)
         .description("Initial position");

@@ -1,0 +1,217 @@
+//! One-sample-ahead prediction of the shaft, for a controller with a computation delay
+//! (interface parameter `computation_delay = 1`).
+//!
+//! With the delay, the command that acts on `[t_k+1, t_k+2)` is computed from the measurement
+//! of t_k, while the command `u_k` already committed for `[t_k, t_k+1)` is acting. The law is
+//! evaluated at the state predicted for t_k+1 instead of the measured one.
+//!
+//! **The predictor model.** The shaft in the form of eq. 19,
+//! `J*qddot = u - sigma3*qdot - d`, `sigma3 = sigma1 + sigma2` (eq. 8), with every friction and
+//! model-mismatch torque lumped into `d` (for the nominal LuGre model `d = Phi(qdot)*z`, eq. 7).
+//! For a torque `u` and a disturbance `d` held over one sample h it has the exact solution
+//! (`a = sigma3/J`, `E = exp(-a*h)`, `v_inf = (u - d)/sigma3`):
+//!
+//! `v(h) = v_inf + (v0 - v_inf)*E`,  `q(h) = q0 + v_inf*h + (v0 - v_inf)*(1 - E)/a`.
+//!
+//! **Why the disturbance is measured, not modelled.** Predicting with the friction estimate
+//! (`d_hat = T_z_hat + T_d_hat + U_hat`) leaves a velocity error of about
+//! `(h/J)*(Phi*z_tilde + U_tilde)`: proportional to the observer error, and with Phi near -213
+//! N.m/rad at the top speed of the reference it feeds back through `z_tilde -> u -> s -> z_tilde`.
+//! Measured (`tests/computation_delay.rs`, 40 s, beta = 60): SOB in case 1 survives it
+//! (6.6e-7 rad, beta window narrowed to about [60, 120]), but SOB+RFNR chatters in case 1 and
+//! both chatter in case 2 (PAPER_NOTES, "A one-sample computation delay"). Instead the constant `d` that reproduces
+//! the last measured sample is solved from the same exact solution,
+//!
+//! `d_k-1 = u_k-1 - sigma3*(v_k - E*v_k-1)/(1 - E)`,
+//!
+//! and extrapolated linearly, `d_hat = 2*d_k-1 - d_k-2`. The prediction error is then the
+//! curvature of the true disturbance over the sample, `O(h^2*ddot d)` in torque and `O(h^3)` in
+//! velocity, whatever the observer's error: the delayed loop behaves as the undelayed one up to a
+//! perturbation that does not grow with the estimation errors. Its price is a second difference
+//! of the measured velocity, which amplifies velocity noise.
+//!
+//! Until two disturbances have been measured (the first two samples), the predictor uses the
+//! latest measured one, and before that the model estimate passed in.
+
+use crate::plant::BallScrew;
+
+/// A predicted shaft state at the next sample instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PredictedShaft {
+    /// q_hat at t_k+1 (rad).
+    pub position: f64,
+    /// qdot_hat at t_k+1 (rad/s).
+    pub velocity: f64,
+    /// The disturbance torque d_hat the prediction used (N.m).
+    pub disturbance: f64,
+}
+
+/// The previous measurement and the torque held after it.
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
+struct HeldSample {
+    velocity: f64,
+    torque: f64,
+}
+
+/// The predictor of the module documentation, with its memory of the last two samples.
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
+pub struct ShaftPredictor {
+    /// sigma3 = sigma1 + sigma2 of the nominal model (N.m.s/rad).
+    damping: f64,
+    /// E = exp(-sigma3*h/J).
+    decay: f64,
+    /// 1 - E, kept from expm1 for precision.
+    one_minus_decay: f64,
+    /// (1 - E)/a = J*(1 - E)/sigma3 (s).
+    position_gain: f64,
+    sample_period: f64,
+    last: Option<HeldSample>,
+    /// d_k-1 and d_k-2 (N.m), newest first; `measured` of them are valid.
+    disturbances: [f64; 2],
+    measured: u8,
+}
+
+impl ShaftPredictor {
+    /// A predictor for the nominal model (sigma1 + sigma2 > 0 and J > 0) at `sample_period`.
+    pub fn new(nominal: &BallScrew, sample_period: f64) -> Self {
+        let damping = nominal.friction.damping + nominal.friction.viscous;
+        let a = damping / nominal.inertia;
+        let one_minus_decay = -(-a * sample_period).exp_m1();
+        ShaftPredictor {
+            damping,
+            decay: 1.0 - one_minus_decay,
+            one_minus_decay,
+            position_gain: one_minus_decay / a,
+            sample_period,
+            last: None,
+            disturbances: [0.0; 2],
+            measured: 0,
+        }
+    }
+
+    /// The exact one-sample solution of `J*qddot = u - sigma3*qdot - d` from (q0, v0).
+    #[inline]
+    pub fn advance_shaft(&self, position: f64, velocity: f64, torque: f64, disturbance: f64) -> (f64, f64) {
+        let terminal = (torque - disturbance) / self.damping;
+        let transient = velocity - terminal;
+        (
+            position + terminal * self.sample_period + transient * self.position_gain,
+            terminal + transient * self.decay,
+        )
+    }
+
+    /// The disturbance that the next prediction would use now.
+    #[inline]
+    fn disturbance_estimate(&self, model_estimate: f64) -> f64 {
+        match self.measured {
+            0 => model_estimate,
+            1 => self.disturbances[0],
+            _ => 2.0 * self.disturbances[0] - self.disturbances[1],
+        }
+    }
+
+    /// Takes the measurement (q_k, v_k) and the torque `u_k` committed for `[t_k, t_k+1)`, and
+    /// returns the state predicted for t_k+1. `model_estimate` is the disturbance used while
+    /// none has been measured yet. Returns the same prediction for the same history.
+    pub fn predict(&mut self, position: f64, velocity: f64, torque: f64, model_estimate: f64) -> PredictedShaft {
+        if let Some(last) = self.last {
+            // The constant d that takes the shaft from v_k-1 to v_k under u_k-1.
+            let measured = last.torque - self.damping * (velocity - self.decay * last.velocity) / self.one_minus_decay;
+            self.disturbances = [measured, self.disturbances[0]];
+            self.measured = (self.measured + 1).min(2);
+        }
+        self.last = Some(HeldSample { velocity, torque });
+        let disturbance = self.disturbance_estimate(model_estimate);
+        let (position, velocity) = self.advance_shaft(position, velocity, torque, disturbance);
+        PredictedShaft { position, velocity, disturbance }
+    }
+
+    /// Whether every stored value is finite.
+    pub fn is_finite(&self) -> bool {
+        self.disturbances.iter().all(|d| d.is_finite())
+            && self.last.is_none_or(|s| s.velocity.is_finite() && s.torque.is_finite())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lugre::LuGreParams;
+
+    /// Exact integration of `J*vdot = u - sigma3*v - d(t)` by fine RK4 (d may vary in time).
+    fn integrate(nominal: &BallScrew, q: f64, v: f64, u: f64, d: impl Fn(f64) -> f64, t0: f64, h: f64) -> (f64, f64) {
+        let sigma3 = nominal.friction.damping + nominal.friction.viscous;
+        let j = nominal.inertia;
+        let n = 2000;
+        let dt = h / n as f64;
+        let (mut q, mut v) = (q, v);
+        for i in 0..n {
+            let t = t0 + i as f64 * dt;
+            let f = |t: f64, v: f64| (u - sigma3 * v - d(t)) / j;
+            let k1 = f(t, v);
+            let k2 = f(t + dt / 2.0, v + dt / 2.0 * k1);
+            let k3 = f(t + dt / 2.0, v + dt / 2.0 * k2);
+            let k4 = f(t + dt, v + dt * k3);
+            let (l1, l2, l3, l4) = (v, v + dt / 2.0 * k1, v + dt / 2.0 * k2, v + dt * k3);
+            q += dt / 6.0 * (l1 + 2.0 * l2 + 2.0 * l3 + l4);
+            v += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        (q, v)
+    }
+
+    #[test]
+    fn one_sample_solution_is_exact_for_a_constant_disturbance() {
+        let nominal = BallScrew::PAPER;
+        let p = ShaftPredictor::new(&nominal, 0.004);
+        let (q, v) = p.advance_shaft(0.1, 0.05, 0.7, 0.2);
+        let (q_ref, v_ref) = integrate(&nominal, 0.1, 0.05, 0.7, |_| 0.2, 0.0, 0.004);
+        assert!((q - q_ref).abs() < 1e-15, "{q} vs {q_ref}");
+        assert!((v - v_ref).abs() < 1e-14, "{v} vs {v_ref}");
+    }
+
+    #[test]
+    fn measured_disturbance_is_recovered_exactly_when_constant() {
+        let nominal = BallScrew::PAPER;
+        let h = 0.004;
+        let mut p = ShaftPredictor::new(&nominal, h);
+        let d = 0.137;
+        let (mut q, mut v) = (0.0, 0.0);
+        let torques = [0.3, -0.2, 0.5, 0.1];
+        for (k, &u) in torques.iter().enumerate() {
+            // The model estimate is only used at the first sample.
+            let predicted = p.predict(q, v, u, if k == 0 { d } else { f64::NAN });
+            let (q1, v1) = integrate(&nominal, q, v, u, |_| d, 0.0, h);
+            assert!((predicted.disturbance - d).abs() < 1e-9, "k = {k}: d_hat = {}", predicted.disturbance);
+            assert!((predicted.velocity - v1).abs() < 1e-12 && (predicted.position - q1).abs() < 1e-14);
+            (q, v) = (q1, v1);
+        }
+    }
+
+    #[test]
+    fn linear_extrapolation_follows_a_ramp_and_its_error_is_third_order() {
+        // d(t) = d0 + r*t: after two measured samples the prediction error in v is O(h^3).
+        let nominal = BallScrew { friction: LuGreParams::PAPER.doubled(), ..BallScrew::PAPER };
+        let velocity_error = |h: f64| {
+            let mut p = ShaftPredictor::new(&nominal, h);
+            let d = |t: f64| 0.1 + 40.0 * t * t;
+            let (mut q, mut v, mut worst) = (0.0, 0.02, 0.0f64);
+            for k in 0..6 {
+                let t = k as f64 * h;
+                let u = 0.2 + 0.1 * k as f64;
+                let predicted = p.predict(q, v, u, d(t));
+                let (q1, v1) = integrate(&nominal, q, v, u, d, t, h);
+                if k >= 3 {
+                    worst = worst.max((predicted.velocity - v1).abs());
+                }
+                (q, v) = (q1, v1);
+            }
+            worst
+        };
+        let (coarse, fine) = (velocity_error(0.008), velocity_error(0.004));
+        // Halving h divides the error by about 8.
+        assert!(coarse / fine > 6.0 && coarse / fine < 10.0, "{coarse} / {fine}");
+        // Of the size h^3*|d''|/J (d'' = 80 N.m/s^2 here).
+        let scale = 0.004f64.powi(3) * 80.0 / nominal.inertia;
+        assert!(fine < 2.0 * scale, "{fine} vs {scale}");
+    }
+}
