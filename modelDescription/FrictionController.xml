@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{ca31bec1-6fb1-8608-4a6a-55e520fb7694}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{7d3dff4f-7052-3020-2c35-2ed148f0d6ce}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -141,27 +141,27 @@
       <Real unit="1" start="2.0"/>
     </ScalarVariable>
     <!-- index 25 -->
-    <ScalarVariable name="c1" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Sliding surface gain (&gt; 0)">
+    <ScalarVariable name="c1" valueReference="24" causality="parameter" variability="tunable" initial="exact" description="Sliding surface gain (&gt; 0)">
       <Real unit="1/s" start="2.0"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="c2" valueReference="25" causality="parameter" variability="fixed" initial="exact" description="Sliding surface integral gain (&gt;= 0)">
+    <ScalarVariable name="c2" valueReference="25" causality="parameter" variability="tunable" initial="exact" description="Sliding surface integral gain (&gt;= 0)">
       <Real unit="1/s2" start="1.0"/>
     </ScalarVariable>
     <!-- index 27 -->
-    <ScalarVariable name="beta" valueReference="26" causality="parameter" variability="fixed" initial="exact" description="Reaching gain (&gt; 0; about [35, 120] works at a 4 ms sample)">
+    <ScalarVariable name="beta" valueReference="26" causality="parameter" variability="tunable" initial="exact" description="Reaching gain (&gt; 0; about [35, 120] works at a 4 ms sample)">
       <Real unit="N.m.s/rad" start="60.0"/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="k1" valueReference="27" causality="parameter" variability="fixed" initial="exact" description="Observer gain of eq. 37 (&gt;= 0)">
+    <ScalarVariable name="k1" valueReference="27" causality="parameter" variability="tunable" initial="exact" description="Observer gain of eq. 37 (&gt;= 0)">
       <Real unit="1" start="0.0"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="eta" valueReference="28" causality="parameter" variability="fixed" initial="exact" description="Adaptation gain of eq. 41 (&gt;= 0)">
+    <ScalarVariable name="eta" valueReference="28" causality="parameter" variability="tunable" initial="exact" description="Adaptation gain of eq. 41 (&gt;= 0)">
       <Real unit="N.m/rad" start="2000.0"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="u_max" valueReference="29" causality="parameter" variability="fixed" initial="exact" description="Actuator saturation (&gt; 0)">
+    <ScalarVariable name="u_max" valueReference="29" causality="parameter" variability="tunable" initial="exact" description="Actuator saturation (&gt; 0)">
       <Real unit="N.m" start="3.0"/>
     </ScalarVariable>
     <!-- index 31 -->
@@ -173,19 +173,19 @@
       <Real unit="rad/s" start="0.01"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="rfnn_lr_w" valueReference="32" causality="parameter" variability="fixed" initial="exact" description="RFNN learning rate of the output weights, per second (&gt;= 0)">
+    <ScalarVariable name="rfnn_lr_w" valueReference="32" causality="parameter" variability="tunable" initial="exact" description="RFNN learning rate of the output weights, per second (&gt;= 0)">
       <Real unit="1" start="10000.0"/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="rfnn_lr_m" valueReference="33" causality="parameter" variability="fixed" initial="exact" description="RFNN learning rate of the membership centres, per second (&gt;= 0)">
+    <ScalarVariable name="rfnn_lr_m" valueReference="33" causality="parameter" variability="tunable" initial="exact" description="RFNN learning rate of the membership centres, per second (&gt;= 0)">
       <Real unit="1" start="1.0"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="rfnn_lr_sigma" valueReference="34" causality="parameter" variability="fixed" initial="exact" description="RFNN learning rate of the membership widths, per second (&gt;= 0)">
+    <ScalarVariable name="rfnn_lr_sigma" valueReference="34" causality="parameter" variability="tunable" initial="exact" description="RFNN learning rate of the membership widths, per second (&gt;= 0)">
       <Real unit="1" start="1.0"/>
     </ScalarVariable>
     <!-- index 36 -->
-    <ScalarVariable name="rfnn_lr_r" valueReference="35" causality="parameter" variability="fixed" initial="exact" description="RFNN learning rate of the recurrent weights, per second (&gt;= 0)">
+    <ScalarVariable name="rfnn_lr_r" valueReference="35" causality="parameter" variability="tunable" initial="exact" description="RFNN learning rate of the recurrent weights, per second (&gt;= 0)">
       <Real unit="1" start="1.0"/>
     </ScalarVariable>
     <!-- index 37 -->
@@ -195,6 +195,10 @@
     <!-- index 38 -->
     <ScalarVariable name="rfnn_learning_signal" valueReference="37" causality="parameter" variability="fixed" initial="exact" description="Output error delta of the RFNN learning law: 0 = e (gradient of e^2/2, eq. 29), 1 = s; not in the contract v1">
       <Integer start="0"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="computation_delay" valueReference="38" causality="parameter" variability="fixed" initial="exact" description="0 = u at t_k from the inputs set at t_k (direct feedthrough); 1 = u served on [t_k, t_k+1) computed at t_k-1 from the inputs set then, at the plant state predicted one sample ahead: no direct feedthrough, the same trajectory in Gauss-Seidel and Jacobi masters">
+      <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="LuGreBallScrew" guid="{807a8079-0037-a38f-a2bf-0db119979c49}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="LuGreBallScrew" guid="{cb0882c9-a649-0534-c84f-e93e33bbda81}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="LuGreBallScrew" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -65,31 +65,31 @@
       <Real unit="kg.m2" start="0.246"/>
     </ScalarVariable>
     <!-- index 9 -->
-    <ScalarVariable name="sigma0" valueReference="8" causality="parameter" variability="fixed" initial="exact" description="Bristle stiffness (&gt; 0)">
+    <ScalarVariable name="sigma0" valueReference="8" causality="parameter" variability="tunable" initial="exact" description="Bristle stiffness (&gt; 0)">
       <Real unit="N.m/rad" start="86.4"/>
     </ScalarVariable>
     <!-- index 10 -->
-    <ScalarVariable name="sigma1" valueReference="9" causality="parameter" variability="fixed" initial="exact" description="Bristle damping (&gt;= 0)">
+    <ScalarVariable name="sigma1" valueReference="9" causality="parameter" variability="tunable" initial="exact" description="Bristle damping (&gt;= 0)">
       <Real unit="N.m.s/rad" start="4.7"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="sigma2" valueReference="10" causality="parameter" variability="fixed" initial="exact" description="Viscous friction (&gt;= 0; not in the paper&apos;s Table 1)">
+    <ScalarVariable name="sigma2" valueReference="10" causality="parameter" variability="tunable" initial="exact" description="Viscous friction (&gt;= 0; not in the paper&apos;s Table 1)">
       <Real unit="N.m.s/rad" start="0.05"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="T_c" valueReference="11" causality="parameter" variability="fixed" initial="exact" description="Coulomb friction (0 &lt; T_c &lt;= T_s)">
+    <ScalarVariable name="T_c" valueReference="11" causality="parameter" variability="tunable" initial="exact" description="Coulomb friction (0 &lt; T_c &lt;= T_s)">
       <Real unit="N.m" start="0.088"/>
     </ScalarVariable>
     <!-- index 13 -->
-    <ScalarVariable name="T_s" valueReference="12" causality="parameter" variability="fixed" initial="exact" description="Stiction level (&gt;= T_c)">
+    <ScalarVariable name="T_s" valueReference="12" causality="parameter" variability="tunable" initial="exact" description="Stiction level (&gt;= T_c)">
       <Real unit="N.m" start="0.11"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="qdot_s" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="Stribeck velocity (&gt; 0)">
+    <ScalarVariable name="qdot_s" valueReference="13" causality="parameter" variability="tunable" initial="exact" description="Stribeck velocity (&gt; 0)">
       <Real unit="rad/s" start="0.056"/>
     </ScalarVariable>
     <!-- index 15 -->
-    <ScalarVariable name="stribeck_exponent" valueReference="14" causality="parameter" variability="fixed" initial="exact" description="Exponent i of eq. 4 (&gt; 0)">
+    <ScalarVariable name="stribeck_exponent" valueReference="14" causality="parameter" variability="tunable" initial="exact" description="Exponent i of eq. 4 (&gt; 0)">
       <Real unit="1" start="2.0"/>
     </ScalarVariable>
     <!-- index 16 -->

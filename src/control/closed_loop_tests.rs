@@ -444,3 +444,51 @@ fn variants() {
         }
     }
 }
+
+#[test]
+fn retune_changes_gains_keeps_states_and_refuses_the_rest() {
+    let plant = BallScrew::PAPER;
+    let params = with_mode(2);
+    let mut ctrl = FrictionController::new(params).unwrap();
+    let mut x = [0.0; 3];
+    for k in 0..500 {
+        let out = ctrl.advance_sample(k as f64 * 0.004, x[0], x[1], &ReferenceSample::default()).unwrap();
+        x = integrate_plant(&plant, x, out.u, 0.004, 1e-4);
+    }
+    let t = 2.0;
+    let before = ctrl.control(t, x[0], x[1], &ReferenceSample::default());
+    let integral = ctrl.error_integral();
+    // Doubling beta adds beta*s once more, and nothing else changes.
+    let tuned = ControllerParams { beta: 2.0 * params.beta, ..params };
+    ctrl.retune(tuned).unwrap();
+    assert_eq!(ctrl.error_integral(), integral);
+    let after = ctrl.control(t, x[0], x[1], &ReferenceSample::default());
+    assert_eq!(after.s, before.s);
+    assert_eq!(after.z_hat, before.z_hat);
+    assert!((after.u_unsaturated - before.u_unsaturated - params.beta * before.s).abs() < 1e-12);
+    // A parameter that is not tunable, or an invalid value: refused, controller unchanged.
+    let snapshot = *ctrl.params();
+    assert!(ctrl.retune(ControllerParams { sample_period: 0.002, ..tuned }).unwrap_err().contains("only c1"));
+    assert!(ctrl.retune(ControllerParams { mode: 1, ..tuned }).is_err());
+    assert!(ctrl.retune(ControllerParams { u_max: 0.0, ..tuned }).unwrap_err().starts_with("u_max = 0"));
+    assert_eq!(*ctrl.params(), snapshot);
+    // Every tunable gain reaches the part that uses it.
+    let all = ControllerParams {
+        c1: 3.0, c2: 2.0, beta: 50.0, k1: 0.5, eta: 100.0, u_max: 2.0,
+        rfnn_lr_w: 1.0, rfnn_lr_m: 0.5, rfnn_lr_sigma: 0.25, rfnn_lr_r: 0.125, ..params
+    };
+    let z_hat_before = ctrl.control(t, x[0], x[1], &ReferenceSample::default()).z_hat;
+    ctrl.retune(all).unwrap();
+    let out = ctrl.control(t, x[0], x[1], &ReferenceSample::default());
+    // c1, c2 in s (eq. 9); k1 in z_hat (eq. 37, s changed too); u_max in the saturation.
+    assert!((out.s - (out.edot + 3.0 * out.e + 2.0 * ctrl.error_integral())).abs() < 1e-15);
+    let expected_z_hat = z_hat_before + 4.7f64.recip() * 0.246 * (out.s - after.s) + 0.5 * out.e;
+    assert!((out.z_hat - expected_z_hat).abs() < 1e-12, "{} vs {expected_z_hat}", out.z_hat);
+    assert!(out.u.abs() <= 2.0);
+    // eta in eq. 41: one sample moves U_hat by h*eta*s (unless saturated).
+    let committed = ctrl.advance_sample(t, x[0], x[1], &ReferenceSample::default()).unwrap();
+    let next = ctrl.control(t + 0.004, x[0], x[1], &ReferenceSample::default());
+    if committed.u_unsaturated.abs() <= 2.0 {
+        assert!((next.u_hat - committed.u_hat - 0.004 * 100.0 * committed.s).abs() < 1e-12);
+    }
+}
