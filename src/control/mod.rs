@@ -17,6 +17,7 @@ pub mod laws;
 pub mod observer;
 pub mod prediction;
 pub mod reference;
+pub mod rigid_shaft;
 pub mod rfnn;
 pub mod sliding_surface;
 

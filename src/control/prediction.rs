@@ -33,6 +33,7 @@
 //! Until two disturbances have been measured (the first two samples), the predictor uses the
 //! latest measured one, and before that the model estimate passed in.
 
+use super::rigid_shaft::RigidShaft;
 use crate::plant::BallScrew;
 
 /// A predicted shaft state at the next sample instant.
@@ -56,15 +57,7 @@ struct HeldSample {
 /// The predictor of the module documentation, with its memory of the last two samples.
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct ShaftPredictor {
-    /// sigma3 = sigma1 + sigma2 of the nominal model (N.m.s/rad).
-    damping: f64,
-    /// E = exp(-sigma3*h/J).
-    decay: f64,
-    /// 1 - E, kept from expm1 for precision.
-    one_minus_decay: f64,
-    /// (1 - E)/a = J*(1 - E)/sigma3 (s).
-    position_gain: f64,
-    sample_period: f64,
+    shaft: RigidShaft,
     last: Option<HeldSample>,
     /// d_k-1 and d_k-2 (N.m), newest first; `measured` of them are valid.
     disturbances: [f64; 2],
@@ -74,30 +67,7 @@ pub struct ShaftPredictor {
 impl ShaftPredictor {
     /// A predictor for the nominal model (sigma1 + sigma2 > 0 and J > 0) at `sample_period`.
     pub fn new(nominal: &BallScrew, sample_period: f64) -> Self {
-        let damping = nominal.friction.damping + nominal.friction.viscous;
-        let a = damping / nominal.inertia;
-        let one_minus_decay = -(-a * sample_period).exp_m1();
-        ShaftPredictor {
-            damping,
-            decay: 1.0 - one_minus_decay,
-            one_minus_decay,
-            position_gain: one_minus_decay / a,
-            sample_period,
-            last: None,
-            disturbances: [0.0; 2],
-            measured: 0,
-        }
-    }
-
-    /// The exact one-sample solution of `J*qddot = u - sigma3*qdot - d` from (q0, v0).
-    #[inline]
-    pub fn advance_shaft(&self, position: f64, velocity: f64, torque: f64, disturbance: f64) -> (f64, f64) {
-        let terminal = (torque - disturbance) / self.damping;
-        let transient = velocity - terminal;
-        (
-            position + terminal * self.sample_period + transient * self.position_gain,
-            terminal + transient * self.decay,
-        )
+        ShaftPredictor { shaft: RigidShaft::new(nominal, sample_period), last: None, disturbances: [0.0; 2], measured: 0 }
     }
 
     /// The disturbance that the next prediction would use now.
@@ -115,14 +85,14 @@ impl ShaftPredictor {
     /// none has been measured yet. Returns the same prediction for the same history.
     pub fn predict(&mut self, position: f64, velocity: f64, torque: f64, model_estimate: f64) -> PredictedShaft {
         if let Some(last) = self.last {
-            // The constant d that takes the shaft from v_k-1 to v_k under u_k-1.
-            let measured = last.torque - self.damping * (velocity - self.decay * last.velocity) / self.one_minus_decay;
+            // The constant d that took the shaft from v_k-1 to v_k under u_k-1.
+            let measured = self.shaft.disturbance(last.velocity, velocity, last.torque);
             self.disturbances = [measured, self.disturbances[0]];
             self.measured = (self.measured + 1).min(2);
         }
         self.last = Some(HeldSample { velocity, torque });
         let disturbance = self.disturbance_estimate(model_estimate);
-        let (position, velocity) = self.advance_shaft(position, velocity, torque, disturbance);
+        let (position, velocity) = self.shaft.advance(position, velocity, torque, disturbance);
         PredictedShaft { position, velocity, disturbance }
     }
 
@@ -162,8 +132,8 @@ mod tests {
     #[test]
     fn one_sample_solution_is_exact_for_a_constant_disturbance() {
         let nominal = BallScrew::PAPER;
-        let p = ShaftPredictor::new(&nominal, 0.004);
-        let (q, v) = p.advance_shaft(0.1, 0.05, 0.7, 0.2);
+        let p = RigidShaft::new(&nominal, 0.004);
+        let (q, v) = p.advance(0.1, 0.05, 0.7, 0.2);
         let (q_ref, v_ref) = integrate(&nominal, 0.1, 0.05, 0.7, |_| 0.2, 0.0, 0.004);
         assert!((q - q_ref).abs() < 1e-15, "{q} vs {q_ref}");
         assert!((v - v_ref).abs() < 1e-14, "{v} vs {v_ref}");
