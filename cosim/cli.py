@@ -1,7 +1,8 @@
 """Command line of the co-simulation: `python -m cosim {run,study,bench} ...`.
 
   run    one scenario (mode x case), all traces to a CSV
-  study  the paper's simulation study: 3 modes x 2 cases, summary table, traces, figures
+  study  the paper's simulation study: 3 modes x 2 cases for each master x computation_delay,
+         and the friction step; summary tables, traces, figures
   bench  where the time goes: the same loop over the real and the inert FMUs, and the figures
 """
 
@@ -36,6 +37,20 @@ def _mode(text):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _masters(text):
+    try:
+        return S.parse_masters(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _delays(text):
+    try:
+        return S.parse_delays(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _check_fmus(parser, *paths):
     for p in paths:
         if not Path(p).is_file():
@@ -62,8 +77,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--scheme", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
     r.add_argument("--out", type=Path, default=Path("results/run.csv"), help="CSV path (default results/run.csv)")
 
-    s = sub.add_parser("study", help="3 modes x 2 cases: summary table, traces and figures")
+    s = sub.add_parser("study", help="3 modes x 2 cases per master and computation_delay, and the "
+                                     "friction step: summary tables, traces and figures")
     common(s)
+    s.add_argument("--masters", type=_masters, default=S.MASTERS, metavar="LIST",
+                   help="comma-separated: gauss-seidel (gs), jacobi (default: both)")
+    s.add_argument("--delays", type=_delays, default=S.DELAYS, metavar="LIST",
+                   help="controller computation_delay values, comma-separated: 0, 1 (default: both)")
+    s.add_argument("--no-friction-step", action="store_true",
+                   help="skip the friction-step scenario (it also needs --stop >= 30)")
     s.add_argument("--out", type=Path, default=Path("results"), help="output directory (default results)")
     s.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     s.add_argument("--no-traces", action="store_true", help="skip the per-run trace CSVs")
@@ -87,7 +109,8 @@ def cmd_run(args, parser) -> int:
     print(f"case {args.case} {run.label}, 0-{args.stop:g} s at {args.step * 1e3:g} ms: {run.wall:.2f} s wall, "
           f"{len(run.traces['time'])} samples -> {path}", file=sys.stderr)
     print(f"RMS e {m['rms_e']:.3e} rad, peak |e| {m['peak_e']:.3e} rad, RMS z-z_hat {m['rms_z_err']:.3e} rad, "
-          f"RMS u {m['rms_u']:.4f} N.m, peak |du| {m['peak_du']:.3e} N.m")
+          f"RMS u {m['rms_u']:.4f} N.m, peak |du| {m['peak_du']:.3e} N.m, "
+          f"after 1 s {m['peak_du_after_1s']:.3e} N.m")
     for status, category, message in run.traces["messages"]:
         print(f"FMU message ({category}, status {status}): {message}", file=sys.stderr)
     return 0
@@ -96,7 +119,8 @@ def cmd_run(args, parser) -> int:
 def cmd_study(args, parser) -> int:
     _check_fmus(parser, PLANT_FMU, CONTROLLER_FMU)
     result = S.study(stop=args.stop, step=args.step, out=args.out, figures=not args.no_figures,
-                     traces_csv=not args.no_traces)
+                     traces_csv=not args.no_traces, masters=args.masters, delays=args.delays,
+                     friction_step=not args.no_friction_step)
     print(result["markdown"], end="")
     return 0
 

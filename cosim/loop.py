@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fmpy.fmi1 import FMICallException
+
 from .slave import Slave, start_values
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +36,7 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
                 plant_values: dict | None = None, controller_values: dict | None = None,
                 scheme: str = "gauss-seidel", plant_fmu=PLANT_FMU, controller_fmu=CONTROLLER_FMU,
                 plant_outputs=PLANT_OUTPUTS, controller_outputs=CONTROLLER_OUTPUTS,
-                points=None) -> dict:
+                points=None, changes: dict | None = None) -> dict:
     """Runs the loop from 0 to `stop` and returns {"time": ..., "plant.q": ..., "ctrl.u": ...}.
 
     scheme "gauss-seidel": at t_k the controller reads the plant's outputs at t_k and the
@@ -43,6 +45,13 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
 
     `points`: the communication points t_0 < t_1 < ... to use instead of k*step (another
     master's time grid, to reproduce it exactly); `stop` and `step` are then ignored.
+
+    `changes`: {time: {"plant.T_c": 0.176, "ctrl.beta": 40, ...}}, parameters tuned during
+    the run. Each group is set (fmi2SetReal/fmi2SetInteger on the live instances) at the
+    first communication point t >= time, before that point's exchange, so the FMUs use
+    it from that step on; a value the FMU refuses raises ChangeRefused with the FMU's
+    message. The result then also holds "changes": [(t, "plant.T_c", value the FMU
+    reports after the set), ...].
     """
     if scheme not in ("gauss-seidel", "jacobi"):
         raise ValueError(f"unknown scheme {scheme!r}")
@@ -58,6 +67,9 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
         else:
             steps = np.diff(points)
         n = len(points) - 1
+        slaves = {"plant": plant, "ctrl": ctrl}
+        changes_at = _changes_by_step(changes or {}, points, slaves)
+        applied = []
         plant_out = plant.reals(plant_outputs)
         ctrl_out = ctrl.reals(controller_outputs)
         ctrl_in = ctrl.reals(["q", "qdot"])
@@ -67,6 +79,8 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
         traces = np.empty((n + 1, 1 + len(plant_outputs) + len(controller_outputs)))
         for k in range(n + 1):
             t = float(points[k])
+            if k in changes_at:
+                applied += _apply_changes(changes_at[k], slaves, t)
             y = plant_out.read()
             if scheme == "gauss-seidel":
                 ctrl_in.write((y[iq], y[iqd]))
@@ -88,7 +102,58 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
         for i, name in enumerate(controller_outputs):
             result[f"ctrl.{name}"] = traces[:, 1 + len(plant_outputs) + i]
         result["messages"] = plant.messages + ctrl.messages
+        if changes is not None:
+            result["changes"] = applied
         return result
     finally:
         plant.free()
         ctrl.free()
+
+
+class ChangeRefused(ValueError):
+    """A parameter change during the run that the FMU refused (fmi2Error); the FMU keeps
+    the old value."""
+
+
+def _split_name(qualified: str, slaves: dict):
+    prefix, _, name = qualified.partition(".")
+    if prefix not in slaves or not name:
+        raise KeyError(f"change {qualified!r}: write plant.NAME or ctrl.NAME")
+    slaves[prefix].vr(name)  # raises KeyError naming the FMU for an unknown variable
+    return prefix, name
+
+
+def _changes_by_step(changes: dict, points, slaves: dict) -> dict:
+    """{step index k: {"plant": {name: value}, ...}} for the first points[k] >= each time
+    (the same rounding slack as metrics.window); names checked before the run starts."""
+    by_step: dict = {}
+    for when, values in sorted(changes.items()):
+        later = np.flatnonzero(points >= when - 1e-9 * max(1.0, abs(when)))
+        if later.size == 0:
+            raise ValueError(f"change at t = {when:g} s is after the last communication point {points[-1]:g} s")
+        for qualified, value in values.items():
+            prefix, name = _split_name(qualified, slaves)
+            by_step.setdefault(int(later[0]), {}).setdefault(prefix, {})[name] = value
+    return by_step
+
+
+def _apply_changes(changes: dict, slaves: dict, t: float) -> list:
+    """Sets each FMU's changed Reals in one fmi2SetReal call and its Integers in one
+    fmi2SetInteger call, so that values checked together (T_s >= T_c) can move together."""
+    applied = []
+    for prefix, values in changes.items():
+        slave = slaves[prefix]
+        for var_type, setter in (("Real", slave.fmu.setReal), ("Integer", slave.fmu.setInteger)):
+            names = [n for n in values if (slave.variables[n].type == "Integer") == (var_type == "Integer")]
+            if not names:
+                continue
+            cast = int if var_type == "Integer" else float
+            logged = len(slave.messages)
+            try:
+                setter([slave.vr(n) for n in names], [cast(values[n]) for n in names])
+            except FMICallException as exc:
+                said = "; ".join(m[2] for m in slave.messages[logged:]) or str(exc)
+                asked = ", ".join(f"{prefix}.{n} = {values[n]!r}" for n in names)
+                raise ChangeRefused(f"t = {t:g} s: {asked} refused: {said}") from exc
+            applied += [(t, f"{prefix}.{n}", slave.get(n)) for n in names]
+    return applied

@@ -4,7 +4,9 @@ so that the per-step calls cost what fmpy's own call layer costs and no more."""
 from __future__ import annotations
 
 import ctypes
+import itertools
 import tempfile
+import weakref
 from functools import lru_cache
 from pathlib import Path
 
@@ -15,6 +17,21 @@ from fmpy.logging import addLoggerProxy
 
 
 _EXTRACTED = tempfile.TemporaryDirectory(prefix="cosim-")  # removed at interpreter exit
+
+# fmpy's native logger proxy keeps one Python logger for the whole process (the one given
+# last), so every instance gets that same logger and a key as its componentEnvironment,
+# which the FMU passes back with each message: the key says whose `messages` it goes to.
+_LOGGING_SLAVES: "weakref.WeakValueDictionary[int, Slave]" = weakref.WeakValueDictionary()
+_NEXT_KEY = itertools.count(1)
+
+
+def _log(env, _instance, status, category, message):
+    slave = _LOGGING_SLAVES.get(env or 0)
+    if slave is not None:
+        slave.messages.append((status, category.decode(), message.decode(errors="replace")))
+
+
+_LOGGER = fmi2CallbackLoggerTYPE(_log)
 
 
 @lru_cache(maxsize=None)
@@ -41,13 +58,11 @@ class Slave:
         self.description = md
         self.variables = {v.name: v for v in md.modelVariables}
         self.messages: list[tuple[int, str, str]] = []
-
-        def log(_env, _instance, status, category, message):
-            self.messages.append((status, category.decode(), message.decode(errors="replace")))
-
-        self._logger = fmi2CallbackLoggerTYPE(log)  # kept alive with the instance
+        key = next(_NEXT_KEY)
+        _LOGGING_SLAVES[key] = self
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = self._logger
+        callbacks.logger = _LOGGER
+        callbacks.componentEnvironment = key
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(0)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(0)
         callbacks.stepFinished = fmi2StepFinishedTYPE(0)

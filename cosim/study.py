@@ -1,7 +1,10 @@
-"""The paper's simulation study (section 3.1): three controllers x two friction cases.
+"""The paper's simulation study (section 3.1): three controllers x two friction cases, for
+each master (Gauss-Seidel, Jacobi) x computation_delay (0, 1), and the friction step.
 
-`run_scenario` runs one closed loop and times it; `study` runs all six, writes the traces,
-the summary table (markdown and CSV) and the figures analogous to the paper's Figs. 6-15.
+`run_scenario` runs one closed loop and times it; `study` runs them all, writes the traces,
+the summary tables (markdown and CSV) and the figures: those analogous to the paper's
+Figs. 6-15 (from the paper's setting, Gauss-Seidel with delay 0), the masters compared,
+and the friction step.
 `resolve_settings` turns command-line `NAME=VALUE` assignments into start values of the
 plant and the controller, validated against the FMUs' model descriptions.
 """
@@ -19,15 +22,23 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 
+from . import friction_step as FS
 from .loop import CONTROLLER_FMU, PLANT_FMU, closed_loop
-from .metrics import REFERENCE_PERIOD, run_metrics
+from .metrics import REFERENCE_PERIOD, run_metrics, tracking_error
 
 MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR"}
 CASES = (1, 2)
+MASTERS = ("gauss-seidel", "jacobi")
+DELAYS = (0, 1)
+# The paper's setting (a controller without computation delay, outputs exchanged in order):
+# the figures mirroring Figs. 6-15 are drawn from these runs.
+PAPER_SETTING = ("gauss-seidel", 0)
 # Inputs that the closed loop drives at every communication point: a start value is useless.
 LOOP_DRIVEN = {"plant": {"u"}, "ctrl": {"q", "qdot"}}
 # Chosen by --mode / --case rather than by an assignment.
 RESERVED = {"ctrl": {"mode": "--mode"}}
+MASTER_ALIASES = {"gauss-seidel": "gauss-seidel", "gs": "gauss-seidel", "gaussseidel": "gauss-seidel",
+                  "jacobi": "jacobi"}
 
 
 class SettingError(ValueError):
@@ -43,6 +54,25 @@ def parse_mode(text) -> int:
     if key in aliases:
         return aliases[key]
     raise ValueError(f"unknown mode {text!r}: use 0, 1, 2 or SMC, SOB, SOB+RFNR")
+
+
+def parse_masters(text) -> tuple:
+    """"gauss-seidel,jacobi" (or gs) -> ("gauss-seidel", "jacobi"), in MASTERS order."""
+    names = [x.strip().lower() for x in str(text).split(",") if x.strip()]
+    unknown = [x for x in names if x not in MASTER_ALIASES]
+    if unknown or not names:
+        raise ValueError(f"unknown master {', '.join(unknown) or repr(text)}: use gauss-seidel (gs), jacobi")
+    chosen = {MASTER_ALIASES[x] for x in names}
+    return tuple(m for m in MASTERS if m in chosen)
+
+
+def parse_delays(text) -> tuple:
+    """"0,1" -> (0, 1), in DELAYS order."""
+    names = [x.strip() for x in str(text).split(",") if x.strip()]
+    unknown = [x for x in names if x not in ("0", "1")]
+    if unknown or not names:
+        raise ValueError(f"unknown computation_delay {', '.join(unknown) or repr(text)}: use 0, 1")
+    return tuple(d for d in DELAYS if str(d) in names)
 
 
 def mode_slug(mode: int) -> str:
@@ -138,21 +168,32 @@ class Run:
     traces: dict
     wall: float
     metrics: dict = field(default_factory=dict)
+    master: str = "gauss-seidel"
+    delay: int = 0
 
     @property
     def label(self) -> str:
         return MODES[self.mode]
 
+    @property
+    def setting(self) -> tuple:
+        return (self.master, self.delay)
+
+    def warnings(self) -> list[str]:
+        """The FMUs' warning and error messages of this run."""
+        return [text for status, _, text in self.traces["messages"] if status >= 1]
+
 
 def run_scenario(mode: int, case: int, stop: float = 40.0, step: float = 0.004,
                  plant_values: dict | None = None, controller_values: dict | None = None,
-                 period: float = REFERENCE_PERIOD, **loop_kwargs) -> Run:
+                 period: float = REFERENCE_PERIOD, scheme: str = "gauss-seidel", **loop_kwargs) -> Run:
     """One closed loop of `cosim.closed_loop`, timed, with its metrics."""
     t0 = time.perf_counter()
     traces = closed_loop(stop=stop, step=step, mode=mode, case=case, plant_values=plant_values,
-                         controller_values=controller_values, **loop_kwargs)
+                         controller_values=controller_values, scheme=scheme, **loop_kwargs)
     wall = time.perf_counter() - t0
-    return Run(mode, case, traces, wall, run_metrics(traces, period))
+    delay = int((controller_values or {}).get("computation_delay", 0))
+    return Run(mode, case, traces, wall, run_metrics(traces, period), scheme, delay)
 
 
 def trace_columns(traces: dict) -> list[str]:
@@ -182,17 +223,39 @@ def read_traces_csv(path) -> dict:
     return {name: data[:, i] for i, name in enumerate(header)}
 
 
-# (key, markdown header, CSV header, format)
+def traces_path(out: Path, run: Run) -> Path:
+    """runs/<master>_delay<d>/case<C>_<mode>.csv"""
+    return out / "runs" / f"{run.master}_delay{run.delay}" / f"case{run.case}_{mode_slug(run.mode)}.csv"
+
+
+def markdown_table(headers: list[str], rows: list[list[str]], text_columns: int) -> str:
+    """A markdown table with every column padded to its widest cell, so that it also reads
+    as a table in a terminal; the first `text_columns` columns left-aligned, the numbers
+    after them right-aligned."""
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(headers)]
+
+    def line(cells):
+        return "| " + " | ".join(c.ljust(w) if i < text_columns else c.rjust(w)
+                                 for i, (c, w) in enumerate(zip(cells, widths))) + " |"
+
+    rule = "|" + "|".join("-" * (w + 2) if i < text_columns else "-" * (w + 1) + ":"
+                          for i, w in enumerate(widths)) + "|"
+    return "\n".join([line(headers), rule] + [line(r) for r in rows]) + "\n"
+
+
+# (key, markdown header or None for the CSV only, CSV header, format)
 SUMMARY_COLUMNS = [
     ("rms_e", "RMS e [rad]", "rms_e_rad", "{:.3e}"),
     ("peak_e", "peak abs(e) [rad]", "peak_abs_e_rad", "{:.3e}"),
     ("rms_e_last", "RMS e, last period [rad]", "rms_e_last_period_rad", "{:.3e}"),
-    ("peak_e_last", "peak abs(e), last period [rad]", "peak_abs_e_last_period_rad", "{:.3e}"),
-    ("rms_z_err", "RMS z - z_hat [rad]", "rms_z_minus_z_hat_rad", "{:.3e}"),
+    ("peak_e_last", None, "peak_abs_e_last_period_rad", "{:.3e}"),
+    ("rms_z_err", None, "rms_z_minus_z_hat_rad", "{:.3e}"),
+    ("rms_z_err_rel", "RMS(z - z_hat)/RMS(z)", "rms_z_minus_z_hat_over_rms_z", "{:.3e}"),
     ("rms_u", "RMS u [N.m]", "rms_u_Nm", "{:.4f}"),
-    ("peak_u", "peak abs(u) [N.m]", "peak_abs_u_Nm", "{:.4f}"),
-    ("peak_du", "peak abs(du) per sample [N.m]", "peak_abs_du_Nm", "{:.3e}"),
-    ("wall", "wall time [s]", "wall_time_s", "{:.2f}"),
+    ("peak_u", None, "peak_abs_u_Nm", "{:.4f}"),
+    ("peak_du", None, "peak_abs_du_Nm", "{:.3e}"),
+    ("peak_du_after_1s", "max abs(du) after 1 s [N.m]", "max_abs_du_after_1s_Nm", "{:.3e}"),
+    ("wall", "wall [s]", "wall_time_s", "{:.2f}"),
 ]
 
 
@@ -202,39 +265,120 @@ def _row(run: Run) -> dict:
 
 def summary_markdown(runs: list[Run], stop: float, step: float, period: float = REFERENCE_PERIOD) -> str:
     last = f"{max(0.0, stop - period):g}-{stop:g} s" if stop > period else f"0-{stop:g} s"
-    lines = [
-        f"Closed loop of LuGreBallScrew.fmu and FrictionController.fmu (fmpy, Gauss-Seidel), "
-        f"0-{stop:g} s, communication step {step * 1e3:g} ms. Case 1: nominal plant; case 2: plant "
-        f"T_c, T_s, sigma0, sigma1, sigma2 doubled, controller nominal. Last period: {last}. "
-        f"du: change of u between consecutive samples.",
-        "",
-        "| case | mode | " + " | ".join(c[1] for c in SUMMARY_COLUMNS) + " |",
-        "|---|---|" + "---:|" * len(SUMMARY_COLUMNS),
-    ]
-    for run in runs:
-        row = _row(run)
-        lines.append(f"| {run.case} | {run.label} | "
-                     + " | ".join(fmt.format(row[key]) for key, _, _, fmt in SUMMARY_COLUMNS) + " |")
-    return "\n".join(lines) + "\n"
+    shown = [c for c in SUMMARY_COLUMNS if c[1] is not None]
+    intro = (
+        f"Closed loop of LuGreBallScrew.fmu and FrictionController.fmu (fmpy), 0-{stop:g} s, "
+        f"communication step {step * 1e3:g} ms. Master gauss-seidel: the controller reads the plant's "
+        f"outputs of t_k, then the plant reads u; jacobi: both read the other's outputs before the "
+        f"exchange. delay: the controller's computation_delay. Case 1: nominal plant; case 2: plant "
+        f"T_c, T_s, sigma0, sigma1, sigma2 doubled, controller nominal. e = q_d - q of the plant at the "
+        f"same instant. Last period: {last}. du: change of u between consecutive samples. "
+        f"summary.csv has these and peak abs(e) over the last period, RMS z - z_hat, peak abs(u), "
+        f"peak abs(du) over the whole run.")
+    rows = [[run.master, str(run.delay), str(run.case), run.label]
+            + [fmt.format(_row(run)[key]) for key, _, _, fmt in shown] for run in runs]
+    table = markdown_table(["master", "delay", "case", "mode"] + [c[1] for c in shown], rows, text_columns=4)
+    warned = sorted({f"{r.master}, delay {r.delay}" for r in runs if r.warnings()})
+    note = f"\nFMU warnings logged in: {'; '.join(warned)} (see the traces' messages).\n" if warned else ""
+    return intro + "\n\n" + table + note
 
 
 def write_summary_csv(path, runs: list[Run]) -> Path:
     path = Path(path)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["case", "mode", "mode_name"] + [c[2] for c in SUMMARY_COLUMNS])
+        w.writerow(["master", "computation_delay", "case", "mode", "mode_name"] + [c[2] for c in SUMMARY_COLUMNS])
         for run in runs:
             row = _row(run)
-            w.writerow([run.case, run.mode, run.label] + [repr(float(row[key])) for key, *_ in SUMMARY_COLUMNS])
+            w.writerow([run.master, run.delay, run.case, run.mode, run.label]
+                       + [repr(float(row[key])) for key, *_ in SUMMARY_COLUMNS])
     return path
 
 
+# ---- the friction step --------------------------------------------------------------------
+
+@dataclass
+class StepRun:
+    run: Run            # the step scenario
+    settled: Run        # case 2 from the start, same master and delay: what recovered means
+    metrics: dict
+
+
+def run_friction_step(mode: int, settled: Run | None, stop: float, step: float, period: float,
+                      plant_values: dict | None = None, controller_values: dict | None = None) -> StepRun:
+    """Case 1 with the plant's friction doubled at FS.STEP_TIME by tuning (FS.changes), under
+    FS.MASTER with FS.COMPUTATION_DELAY; `settled`: that setting's case-2 run of `mode`, or
+    None to run it here."""
+    ctrl = {**(controller_values or {}), "computation_delay": FS.COMPUTATION_DELAY}
+    run = run_scenario(mode, 1, stop=stop, step=step, plant_values=plant_values, controller_values=ctrl,
+                       period=period, scheme=FS.MASTER, changes=FS.changes())
+    if settled is None:
+        settled = run_scenario(mode, 2, stop=stop, step=step, plant_values=plant_values,
+                               controller_values=ctrl, period=period, scheme=FS.MASTER)
+    m = FS.step_metrics(run.traces["time"], tracking_error(run.traces), tracking_error(settled.traces),
+                        run.traces["ctrl.u"], stop)
+    return StepRun(run, settled, m)
+
+
+def _span(key: str, stop: float) -> str:
+    a, b = FS.windows(stop)[key]
+    return f"{a:g}-{b:g} s"
+
+
+def step_columns(stop: float) -> list:
+    """(key, markdown header, CSV header, format) of the friction-step table."""
+    return [
+        ("rms_e_before", f"RMS e {_span('before', stop)} [rad]", "rms_e_before_rad", "{:.3e}"),
+        ("rms_e_just_after", f"RMS e {_span('just_after', stop)} [rad]", "rms_e_just_after_rad", "{:.3e}"),
+        ("rms_e_settling", f"RMS e {_span('settling', stop)} [rad]", "rms_e_settling_rad", "{:.3e}"),
+        ("rms_e_end", f"RMS e {_span('end', stop)} [rad]", "rms_e_end_rad", "{:.3e}"),
+        ("rms_e_settled_end", f"case 2, RMS e {_span('end', stop)} [rad]", "rms_e_case2_end_rad", "{:.3e}"),
+        ("end_over_settled", "ratio", "rms_e_end_over_case2", "{:.3f}"),
+        ("recovery_time", "recovery time [s]", "recovery_time_s", "{:.3f}"),
+        ("peak_du_step", f"max abs(du) {_span('just_after', stop)} [N.m]", "max_abs_du_just_after_Nm", "{:.3e}"),
+        ("peak_du_elsewhere", "max abs(du) after 1 s, elsewhere [N.m]", "max_abs_du_elsewhere_after_1s_Nm",
+         "{:.3e}"),
+    ]
+
+
+def friction_step_markdown(step_runs: list[StepRun], stop: float) -> str:
+    applied = ", ".join(f"{name} -> {value:g}" for _, name, value in step_runs[0].run.traces["changes"])
+    intro = (
+        f"Friction step ({FS.MASTER}, computation_delay = {FS.COMPUTATION_DELAY}): case 1 until "
+        f"t = {FS.STEP_TIME:g} s, where the plant is tuned to the friction of case 2 ({applied}, the values "
+        f"the plant reports back). e = q_d - q. case 2: the same mode on the case-2 plant from the start "
+        f"(settled); ratio: RMS e {_span('end', stop)} after the step over case 2's. Recovery time: seconds "
+        f"after the step from which the {FS.RECOVERY_WINDOW:g} s moving RMS of e stays within "
+        f"{FS.RECOVERY_FACTOR:g}x that of case 2 (same instants, so the velocity reversals count alike).")
+    cols = step_columns(stop)
+    rows = [[MODES[s.run.mode]] + [fmt.format(s.metrics[key]) for key, _, _, fmt in cols] for s in step_runs]
+    return intro + "\n\n" + markdown_table(["mode"] + [c[1] for c in cols], rows, text_columns=1)
+
+
+def write_friction_step_csv(path, step_runs: list[StepRun], stop: float) -> Path:
+    path = Path(path)
+    cols = step_columns(stop)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["master", "computation_delay", "mode", "mode_name"] + [c[2] for c in cols])
+        for s in step_runs:
+            w.writerow([s.run.master, s.run.delay, s.run.mode, s.run.label]
+                       + [repr(float(s.metrics[key])) for key, *_ in cols])
+    return path
+
+
+# ---- the whole study ----------------------------------------------------------------------
+
 def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool = True,
           traces_csv: bool = True, progress=sys.stderr, period: float = REFERENCE_PERIOD,
-          plant_values: dict | None = None, controller_values: dict | None = None) -> dict:
-    """3 modes x 2 cases. Writes into `out`: summary.md, summary.csv, runs/case<C>_<mode>.csv
-    and figures/*.png. Returns {"runs": [...], "markdown": str, "timing": {...}, "files": [...]}.
-    Progress lines go to `progress` (None: silent)."""
+          plant_values: dict | None = None, controller_values: dict | None = None,
+          masters=MASTERS, delays=DELAYS, friction_step: bool = True) -> dict:
+    """3 modes x 2 cases for each master x computation_delay, then the friction step (when
+    `friction_step` and stop >= FS.shortest_stop()). Writes into `out`: summary.md,
+    summary.csv, friction_step.csv, runs/<master>_delay<d>/case<C>_<mode>.csv,
+    runs/friction_step/<mode>.csv and figures/*.png. Returns {"runs": [...], "step_runs":
+    [...], "markdown": str, "timing": {...}, "files": [...]}. Progress lines go to
+    `progress` (None: silent)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
@@ -243,37 +387,75 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
         if progress is not None:
             print(msg, file=progress, flush=True)
 
-    runs: list[Run] = []
     files: list[Path] = []
-    combos = [(case, mode) for case in CASES for mode in MODES]
-    t_csv = 0.0
-    for i, (case, mode) in enumerate(combos, 1):
+    timing = {"csv": 0.0}
+
+    def save_traces(path, traces) -> str:
+        if not traces_csv:
+            return ""
+        t0 = time.perf_counter()
+        files.append(write_traces_csv(path, traces))
+        dt = time.perf_counter() - t0
+        timing["csv"] += dt
+        return f" (+ CSV {dt:.2f} s)"
+
+    combos = [(master, delay, case, mode) for master in masters for delay in delays
+              for case in CASES for mode in MODES]
+    with_step = friction_step and stop >= FS.shortest_stop()
+    total = len(combos) + (len(MODES) if with_step else 0)
+    runs: list[Run] = []
+    for i, (master, delay, case, mode) in enumerate(combos, 1):
         run = run_scenario(mode, case, stop=stop, step=step, plant_values=plant_values,
-                           controller_values=controller_values, period=period)
+                           controller_values={**(controller_values or {}), "computation_delay": delay},
+                           period=period, scheme=master)
         runs.append(run)
-        msg = f"[{i}/{len(combos)}] case {case} {run.label:<8} ... {run.wall:.2f} s"
-        if traces_csv:
-            t0 = time.perf_counter()
-            files.append(write_traces_csv(out / "runs" / f"case{case}_{mode_slug(mode)}.csv", run.traces))
-            dt = time.perf_counter() - t0
-            t_csv += dt
-            msg += f" (+ CSV {dt:.2f} s)"
-        say(msg)
-    t_runs = sum(r.wall for r in runs)
+        warned = f" [{len(run.warnings())} FMU warning(s)]" if run.warnings() else ""
+        say(f"[{i}/{total}] {master:<12} delay {delay} case {case} {run.label:<8} ... {run.wall:.2f} s"
+            + save_traces(traces_path(out, run), run.traces) + warned)
+
+    step_runs: list[StepRun] = []
+    if with_step:
+        settled = {r.mode: r for r in runs if r.setting == (FS.MASTER, FS.COMPUTATION_DELAY) and r.case == 2}
+        for i, mode in enumerate(MODES, len(combos) + 1):
+            s = run_friction_step(mode, settled.get(mode), stop, step, period, plant_values, controller_values)
+            step_runs.append(s)
+            say(f"[{i}/{total}] friction step {MODES[mode]:<8} ... {s.run.wall:.2f} s"
+                + save_traces(out / "runs" / "friction_step" / f"{mode_slug(mode)}.csv", s.run.traces)
+                + f" recovered after {s.metrics['recovery_time']:.3f} s")
+    elif friction_step:
+        say(f"friction step skipped: it needs --stop >= {FS.shortest_stop():g} s")
+    timing["runs"] = sum(r.wall for r in runs) + sum(s.run.wall for s in step_runs)
 
     markdown = summary_markdown(runs, stop, step, period)
+    if step_runs:
+        markdown += "\n" + friction_step_markdown(step_runs, stop)
+        files.append(write_friction_step_csv(out / "friction_step.csv", step_runs, stop))
     (out / "summary.md").write_text(markdown)
     files += [out / "summary.md", write_summary_csv(out / "summary.csv", runs)]
 
-    t_fig = 0.0
+    timing["figures"] = 0.0
     if figures:
         t0 = time.perf_counter()
-        from .figures import write_figures  # matplotlib is imported only when figures are drawn
-        figs = write_figures({(r.mode, r.case): r.traces for r in runs}, out / "figures", period=period)
-        t_fig = time.perf_counter() - t0
+        figs = _write_figures(runs, step_runs, out / "figures", period)
+        timing["figures"] = time.perf_counter() - t0
         files += figs
-        say(f"figures: {len(figs)} PNG in {out / 'figures'} ... {t_fig:.2f} s")
-    total = time.perf_counter() - t_start
-    timing = {"runs": t_runs, "csv": t_csv, "figures": t_fig, "total": total}
-    say(f"study: {total:.2f} s (closed loops {t_runs:.2f} s, trace CSVs {t_csv:.2f} s, figures {t_fig:.2f} s)")
-    return {"runs": runs, "markdown": markdown, "timing": timing, "files": files}
+        say(f"figures: {len(figs)} PNG in {out / 'figures'} ... {timing['figures']:.2f} s")
+    timing["total"] = time.perf_counter() - t_start
+    say(f"study: {timing['total']:.2f} s (closed loops {timing['runs']:.2f} s, trace CSVs {timing['csv']:.2f} s, "
+        f"figures {timing['figures']:.2f} s)")
+    return {"runs": runs, "step_runs": step_runs, "markdown": markdown, "timing": timing, "files": files}
+
+
+def _write_figures(runs: list[Run], step_runs: list[StepRun], directory: Path, period: float) -> list[Path]:
+    from . import figures as F  # matplotlib is imported only when figures are drawn
+    paper = {(r.mode, r.case): r.traces for r in runs if r.setting == PAPER_SETTING}
+    figs = F.write_figures(paper, directory, period=period)
+    by_setting = {}
+    for r in runs:
+        by_setting.setdefault(r.setting, {})[(r.mode, r.case)] = r.traces
+    figs += F.masters_figure(by_setting, 2, directory / "masters_case2_abs_error_log.png")
+    if step_runs:
+        figs.append(F.friction_step_figure({s.run.mode: s.run.traces for s in step_runs},
+                                           {s.run.mode: s.settled.traces for s in step_runs},
+                                           FS.STEP_TIME, directory / "friction_step_abs_error.png"))
+    return figs
