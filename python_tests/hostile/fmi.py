@@ -117,6 +117,8 @@ class Fmu:
         self.fixed_real_params = [v for v in self.params if v.type == "Real" and v.variability == "fixed"]
         self.int_params = [v for v in self.params if v.type == "Integer"]
         self.tunable = [v for v in self.params if v.variability == "tunable"]
+        self.tunable_real_params = [v for v in self.tunable if v.type == "Real"]
+        self.real_params = [v for v in self.params if v.type == "Real"]  # fixed and tunable
         de = self.md.defaultExperiment
         self.step = float(de.stepSize) if de is not None and de.stepSize else 0.004
 
@@ -124,6 +126,19 @@ class Fmu:
         if v.start is None:
             return None
         return int(v.start) if v.type == "Integer" else float(v.start)
+
+    def tuned(self, v, factor):
+        """A valid value of the tunable Real parameter `v`: its start value times `factor`, except
+        that T_c only goes down and T_s only up (so that T_c <= T_s holds whatever is tuned), and a
+        parameter starting at 0 (k1 of the controller) becomes 0.1 * factor."""
+        start = self.start(v)
+        if start == 0.0:
+            return 0.1 * factor
+        if v.name == "T_c":
+            factor = min(factor, 1.0 / factor)
+        elif v.name == "T_s":
+            factor = max(factor, 1.0 / factor)
+        return start * factor
 
 
 # ------------------------------------------------------------------ logging

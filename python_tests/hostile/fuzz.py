@@ -1,11 +1,16 @@
 """Randomised FMI call-sequence fuzzer. `python fuzz.py ROOT MODEL SEED N_SEQUENCES` runs N random
 sequences (3..30 calls each, drawn from all FMI 2.0 functions with plausible and implausible
-arguments) against one FMU and prints a JSON summary.
+arguments) against one FMU and prints a JSON summary. The alphabet includes sets of tunable
+parameters (valid, refused by the model, non-finite; in every state), computation_delay among the
+Integer parameters, and "fmi2JacobiStep": a Jacobi master's communication point (read every
+output, then set new inputs, then doStep), mixed freely with ordinary Gauss-Seidel-like calls.
 
 A model of the state machine (table.py) predicts each call:
 - illegal in the current state                      -> must be fmi2Error;
 - legal, but a capability is false                  -> must be fmi2Error;
 - legal, invalid arguments                          -> must be fmi2Error (fmi2Discard allowed for status queries);
+  a parameter not settable in the state (a fixed one after initialisation) or a tunable value the
+  model refuses after initialisation (every tunable parameter is > 0 or >= 0) counts as invalid;
 - legal, valid arguments                            -> must not be fmi2Error, except where the model is
   "tainted" by absurd but finite values (1e308 inputs, parameters far from their start), where the
   FMU may fail cleanly (fmi2Error; a failed doStep moves to the Error state).
@@ -30,7 +35,8 @@ from hostile.probes import capability_refusal  # noqa: E402
 NAN, INF = float("nan"), float("inf")
 
 PLAUSIBLE_INT = {"encoder_counts": [0, 1000, 4096], "mode": [0, 1, 2], "reference": [0, 1],
-                 "rfnn_seed": [0, 1, 7, 12345], "rfnn_learning_signal": [0, 1]}
+                 "rfnn_seed": [0, 1, 7, 12345], "rfnn_learning_signal": [0, 1], "computation_delay": [0, 1]}
+IMPLAUSIBLE_INT = [-1, 2, 3, 2**31 - 1, -2**31]  # refused at fmi2ExitInitializationMode by some parameters
 PLAUSIBLE_INPUT = {"plant": 3.0, "ctrl": 0.5}
 
 
@@ -293,9 +299,34 @@ class Fuzzer:
         vrs, vals = [], []
         valid = True
         taint_p = taint_i = False
+        uncertain = False
+        refused_tuning = {}  # vr -> the model refuses its (last) value: duplicates apply in order
         for _ in range(rng.choice([0, 1, 1, 2, 3])):
             r = rng.random()
-            if r < 0.5:
+            if fmu.tunable_real_params and r < 0.2:
+                # a tunable parameter: settable in Instantiated, InitializationMode and StepComplete
+                p = rng.choice(fmu.tunable_real_params)
+                vr = p.valueReference
+                x = fmu.tuned(p, rng.uniform(0.5, 2.0))
+                refused_tuning[vr] = False
+                rr = rng.random()
+                if rr < 0.07:
+                    x = rng.choice([NAN, INF, -INF])
+                    valid = False
+                elif rr < 0.17:
+                    # every tunable parameter is > 0 or >= 0: refused at once after initialisation,
+                    # by fmi2ExitInitializationMode before it
+                    x = rng.choice([-1.0, -1e-3, -1e308])
+                    if initialized:
+                        refused_tuning[vr] = True
+                    else:
+                        taint_p = True
+                elif rr < 0.22 and p.name != "T_c":
+                    x = fmu.start(p) * 1e6 + 1.0  # absurd but accepted (T_c <= T_s kept): the steps may fail
+                    taint_p = True
+                if initialized and m.taint_params:
+                    uncertain = True  # other parameters already far from plausible
+            elif r < 0.55:
                 vr = rng.choice(fmu.real_inputs)
                 x = rng.uniform(-1, 1) * PLAUSIBLE_INPUT[fmu.key]
                 rr = rng.random()
@@ -333,6 +364,8 @@ class Fuzzer:
                 valid = False
             vrs.append(vr)
             vals.append(x)
+        if any(refused_tuning.values()):
+            valid = False
         if vrs and rng.random() < 0.03:
             s = inst.call("fmi2SetReal", fmi.uints(vrs), len(vrs), None)
             self.record("fmi2SetReal", s, log, f"fmi2SetReal({vrs}, value=NULL)")
@@ -340,7 +373,7 @@ class Fuzzer:
             return
         s = inst.set_real(vrs, vals)
         self.record("fmi2SetReal", s, log, f"fmi2SetReal({vrs}, {vals})")
-        if self.expect("fmi2SetReal", m, s, valid):
+        if self.expect("fmi2SetReal", m, s, valid, uncertain=uncertain):
             m.taint_params |= taint_p
             m.taint_inputs |= taint_i
 
@@ -356,7 +389,7 @@ class Fuzzer:
                 if rng.random() < 0.8:
                     vals.append(rng.choice(PLAUSIBLE_INT.get(p.name, [fmu.start(p)])))
                 else:
-                    vals.append(rng.choice([-1, 3, 2**31 - 1, -2**31]))
+                    vals.append(rng.choice(IMPLAUSIBLE_INT))
                     taint = True
                 if m.state == T.COMPLETE:
                     valid = False
@@ -389,6 +422,30 @@ class Fuzzer:
             m.time = t + h
         elif s == ERROR and valid and m.state == T.COMPLETE:
             m.state = T.ERROR  # a step that failed (tainted model): the Error state
+
+    def do_JacobiStep(self, rng, inst, m, handles, log):
+        """A Jacobi master's communication point: read every output, then set new plausible inputs,
+        then doStep(t, h). Statuses as for fmi2DoStep (the controller with computation_delay = 0
+        returns fmi2Warning and logs the call-order diagnostic once)."""
+        fmu = self.fmu
+        s, out = inst.get_real(fmu.real_outputs)
+        self.record("fmi2GetReal", s, log, "fmi2GetReal(all outputs) [Jacobi]")
+        if self.expect("fmi2GetReal", m, s, True, uncertain=m.tainted or m.state == T.ERROR):
+            if any(math.isnan(x) for x in out):
+                raise Violation(f"fmi2GetReal(all outputs) returned OK with NaN: {out}")
+        vals = [rng.uniform(-1, 1) * PLAUSIBLE_INPUT[fmu.key] for _ in fmu.real_inputs]
+        s = inst.set_real(fmu.real_inputs, vals)
+        self.record("fmi2SetReal", s, log, f"fmi2SetReal(inputs, {vals}) [Jacobi]")
+        self.expect("fmi2SetReal", m, s, True)
+        h = rng.choice([0.004, 0.004, 0.001])
+        if m.stop is not None and m.time + h > m.stop + 1e-9 * max(abs(m.stop), 1.0):
+            return
+        s = inst.step(m.time, h)
+        self.record("fmi2DoStep", s, log, f"fmi2DoStep(t={m.time!r}, h={h!r}) [Jacobi]")
+        if self.expect("fmi2DoStep", m, s, True, uncertain=m.tainted, warning_ok=True):
+            m.time = m.time + h
+        elif s == ERROR and m.state == T.COMPLETE:
+            m.state = T.ERROR
 
     def do_CancelStep(self, rng, inst, m, handles, log):
         s = inst.call("fmi2CancelStep")
@@ -545,8 +602,8 @@ class Fuzzer:
 NATURAL = {
     T.INST: ["fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2SetReal", "fmi2SetInteger"],
     T.INIT: ["fmi2ExitInitializationMode", "fmi2SetReal", "fmi2GetReal", "fmi2SetInteger"],
-    T.COMPLETE: ["fmi2DoStep", "fmi2DoStep", "fmi2SetReal", "fmi2GetReal", "fmi2GetStatus", "fmi2GetFMUstate",
-                 "fmi2SetFMUstate", "fmi2Terminate"],
+    T.COMPLETE: ["fmi2DoStep", "fmi2DoStep", "fmi2JacobiStep", "fmi2SetReal", "fmi2SetReal", "fmi2GetReal",
+                 "fmi2GetStatus", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2Terminate"],
     T.TERMINATED: ["fmi2Reset", "fmi2GetReal", "fmi2SetFMUstate", "fmi2GetStatus"],
     T.ERROR: ["fmi2Reset", "fmi2GetReal", "fmi2SetFMUstate", "fmi2GetFMUstate"],
 }
@@ -558,7 +615,7 @@ FUNCTIONS, WEIGHTS = zip(*[
     ("fmi2SetDebugLogging", 2), ("fmi2SetupExperiment", 6), ("fmi2EnterInitializationMode", 8),
     ("fmi2ExitInitializationMode", 8), ("fmi2Terminate", 3), ("fmi2Reset", 2), ("fmi2GetReal", 8),
     ("fmi2GetInteger", 3), ("fmi2GetBoolean", 1), ("fmi2GetString", 1), ("fmi2SetReal", 9), ("fmi2SetInteger", 3),
-    ("fmi2SetBoolean", 1), ("fmi2SetString", 1), ("fmi2DoStep", 16), ("fmi2CancelStep", 1),
+    ("fmi2SetBoolean", 1), ("fmi2SetString", 1), ("fmi2DoStep", 16), ("fmi2JacobiStep", 4), ("fmi2CancelStep", 1),
     ("fmi2GetDirectionalDerivative", 1), ("fmi2SetRealInputDerivatives", 1), ("fmi2GetRealOutputDerivatives", 1),
     ("fmi2GetStatus", 4), ("fmi2GetFMUstate", 3), ("fmi2SetFMUstate", 3), ("fmi2FreeFMUstate", 2),
     ("fmi2SerializeFMUstate", 2), ("fmi2FreeInstance", 1), ("null_component", 1),

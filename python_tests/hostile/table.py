@@ -56,6 +56,23 @@ TRANSITION = {
 }
 
 
+# Which variables fmi2SetReal/fmi2SetInteger may set, per state (FMI 2.0.4, table of section 4.2.4 and
+# its footnotes): parameters with variability fixed before the end of initialisation only; tunable
+# parameters also in StepComplete (between doSteps, effective from the next step); inputs in every
+# set state. Terminated, Error and StepFailed refuse every set (not in SET).
+SETTABLE = {
+    ("input", None): {INST, INIT, COMPLETE},
+    ("parameter", "fixed"): {INST, INIT},
+    ("parameter", "tunable"): {INST, INIT, COMPLETE},
+}
+
+
+def settable(variable, state):
+    """Whether the standard allows setting `variable` (an fmpy ScalarVariable) in `state`."""
+    key = ("input", None) if variable.causality == "input" else (variable.causality, variable.variability)
+    return fmi_state(state) in SETTABLE.get(key, set())
+
+
 def fmi_state(probe_state):
     return INST if probe_state == "AfterReset" else probe_state
 
