@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{7d3dff4f-7052-3020-2c35-2ed148f0d6ce}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{9505676e-10e1-6117-1840-a42ea57688a7}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -31,6 +31,9 @@
     </Unit>
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/(rad.s)">
+      <BaseUnit kg="1" m="2" s="-3" rad="-1"/>
     </Unit>
     <Unit name="kg.m2">
       <BaseUnit kg="1" m="2"/>
@@ -93,11 +96,11 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 13 -->
-    <ScalarVariable name="U_hat" valueReference="12" causality="output" variability="discrete" initial="calculated" description="Adaptive estimate of the RFNN approximation error (eq. 41)">
+    <ScalarVariable name="U_hat" valueReference="12" causality="output" variability="discrete" initial="calculated" description="Adaptive estimate of the RFNN approximation error (eq. 41); modes 2 and 5">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="mode" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="0 = SMC (eq. 11 without the friction term), 1 = SOB (eq. 20 without T_d_hat), 2 = SOB+RFNR (eq. 34)">
+    <ScalarVariable name="mode" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="0 = SMC (eq. 11 without the friction term), 1 = SOB (eq. 20 without T_d_hat), 2 = SOB+RFNR (eq. 34), 3 = SMC + disturbance observer, 4 = PID with velocity and acceleration feedforward, 5 = SOB + friction map learned over the desired velocity">
       <Integer start="2"/>
     </ScalarVariable>
     <!-- index 15 -->
@@ -200,6 +203,42 @@
     <ScalarVariable name="computation_delay" valueReference="38" causality="parameter" variability="fixed" initial="exact" description="0 = u at t_k from the inputs set at t_k (direct feedthrough); 1 = u served on [t_k, t_k+1) computed at t_k-1 from the inputs set then, at the plant state predicted one sample ahead: no direct feedthrough, the same trajectory in Gauss-Seidel and Jacobi masters">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
+    <!-- index 40 -->
+    <ScalarVariable name="dob_bandwidth" valueReference="39" causality="parameter" variability="fixed" initial="exact" description="Mode 3: bandwidth of the disturbance observer&apos;s low-pass filter (&gt; 0)">
+      <Real unit="rad/s" start="200.0"/>
+    </ScalarVariable>
+    <!-- index 41 -->
+    <ScalarVariable name="pid_kp" valueReference="40" causality="parameter" variability="fixed" initial="exact" description="Mode 4: proportional gain (&gt;= 0); default: triple pole at 87.7 rad/s on the nominal rigid body">
+      <Real unit="N.m/rad" start="5682.0"/>
+    </ScalarVariable>
+    <!-- index 42 -->
+    <ScalarVariable name="pid_ki" valueReference="41" causality="parameter" variability="fixed" initial="exact" description="Mode 4: integral gain (&gt;= 0)">
+      <Real unit="N.m/(rad.s)" start="166200.0"/>
+    </ScalarVariable>
+    <!-- index 43 -->
+    <ScalarVariable name="pid_kd" valueReference="42" causality="parameter" variability="fixed" initial="exact" description="Mode 4: derivative gain (&gt;= 0)">
+      <Real unit="N.m.s/rad" start="60.0"/>
+    </ScalarVariable>
+    <!-- index 44 -->
+    <ScalarVariable name="map_velocity_range" valueReference="43" causality="parameter" variability="fixed" initial="exact" description="Mode 5: desired speed of the friction map&apos;s last node (&gt; 0)">
+      <Real unit="rad/s" start="0.075"/>
+    </ScalarVariable>
+    <!-- index 45 -->
+    <ScalarVariable name="map_rate" valueReference="44" causality="parameter" variability="fixed" initial="exact" description="Mode 5: learning rate of the friction map from U_hat (&gt;= 0)">
+      <Real unit="1/s" start="100.0"/>
+    </ScalarVariable>
+    <!-- index 46 -->
+    <ScalarVariable name="map_leakage" valueReference="45" causality="parameter" variability="fixed" initial="exact" description="Mode 5: leakage of the friction map&apos;s weights (&gt;= 0)">
+      <Real unit="1/s" start="1.0"/>
+    </ScalarVariable>
+    <!-- index 47 -->
+    <ScalarVariable name="T_dob" valueReference="46" causality="output" variability="discrete" initial="calculated" description="Mode 3: disturbance observer estimate of every torque the nominal rigid body misses">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="T_map" valueReference="47" causality="output" variability="discrete" initial="calculated" description="Mode 5: learned friction map F_map(qdot_d)">
+      <Real unit="N.m"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -211,6 +250,8 @@
       <Unknown index="11" dependencies="1 2 3 4"/>
       <Unknown index="12" dependencies="1 2 3 4"/>
       <Unknown index="13" dependencies=""/>
+      <Unknown index="47" dependencies="1 2 3 4"/>
+      <Unknown index="48" dependencies="4 5"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="6" dependencies="1 2 3 4 5 14 15 17 18 19 20 21 22 23 24 25 26 27 28 30 31 32 37"/>
@@ -221,6 +262,8 @@
       <Unknown index="11" dependencies="1 2 3 4 15 17 18 19 21 22 23 24 25 28"/>
       <Unknown index="12" dependencies="1 2 3 4 14 15 31 32 37"/>
       <Unknown index="13" dependencies=""/>
+      <Unknown index="47" dependencies="1 2 3 4"/>
+      <Unknown index="48" dependencies="4 5"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -3,12 +3,14 @@
 //! the targets of the delay against the undelayed loop, the delayed loop without prediction and
 //! the delayed loop with the model-based prediction (both chatter).
 
+mod common;
+
+use common::closed_loop::{simulate as run_loop, Run};
 use frictionfmu::control::delayed::ComputationDelay;
 use frictionfmu::control::prediction::ShaftPredictor;
-use frictionfmu::control::{paper_reference, ControllerParams, FrictionController, ReferenceSample};
-use frictionfmu::integrator::Dopri5;
+use frictionfmu::control::{ControllerParams, FrictionController, ReferenceSample};
 use frictionfmu::lugre::LuGreParams;
-use frictionfmu::plant::{BallScrew, DrivenShaft};
+use frictionfmu::plant::BallScrew;
 
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Loop {
@@ -21,53 +23,24 @@ enum Loop {
     Predicted,
 }
 
-struct Run {
-    time: Vec<f64>,
-    error: Vec<f64>,
-    torque: Vec<f64>,
-}
-
-impl Run {
-    fn rms_e(&self, from: f64) -> f64 {
-        let sel: Vec<f64> = self.time.iter().zip(&self.error).filter(|(t, _)| **t >= from).map(|(_, e)| e * e).collect();
-        (sel.iter().sum::<f64>() / sel.len() as f64).sqrt()
-    }
-    fn max_du(&self, from: f64) -> f64 {
-        (1..self.torque.len())
-            .filter(|&k| self.time[k] >= from)
-            .map(|k| (self.torque[k] - self.torque[k - 1]).abs())
-            .fold(0.0, f64::max)
-    }
-}
+const NONE: ReferenceSample = ReferenceSample { position: 0.0, velocity: 0.0, acceleration: 0.0 };
 
 fn simulate(plant: &BallScrew, params: ControllerParams, duration: f64, kind: Loop) -> Run {
     let h = params.sample_period;
     let mut ctrl = FrictionController::new(params).unwrap();
-    let mut integrator = Dopri5::new(1e-10, plant.state_scale());
-    let mut x = [0.0; 3];
-    let none = ReferenceSample::default();
-    let mut delay = ComputationDelay::new(&ctrl, 0.0, 0.0, 0.0, &none);
-    let mut previous = [0.0; 3];
-    let mut run = Run { time: vec![], error: vec![], torque: vec![] };
-    let samples = (duration / h).round() as usize;
-    for k in 0..samples {
-        let t = k as f64 * h;
-        let u = match kind {
-            Loop::Undelayed => ctrl.advance_sample(t, x[0], x[1], &none).unwrap().u,
-            Loop::DelayedUncompensated => ctrl.advance_sample(t, previous[0], previous[1], &none).unwrap().u,
+    let mut delay = ComputationDelay::new(&ctrl, 0.0, 0.0, 0.0, &NONE);
+    run_loop(plant, h, duration, |s| {
+        let out = match kind {
+            Loop::Undelayed => ctrl.advance_sample(s.t, s.state[0], s.state[1], &NONE).unwrap(),
+            Loop::DelayedUncompensated => ctrl.advance_sample(s.t, s.previous[0], s.previous[1], &NONE).unwrap(),
             Loop::Predicted => {
-                let acting = delay.command().u;
-                delay.sample(&mut ctrl, t, t + h, x[0], x[1], &none).unwrap();
+                let acting = *delay.command();
+                delay.sample(&mut ctrl, s.t, s.t + h, s.state[0], s.state[1], &NONE).unwrap();
                 acting
             }
         };
-        run.time.push(t);
-        run.error.push(paper_reference(t).position - x[0]);
-        run.torque.push(u);
-        previous = x;
-        integrator.advance(&DrivenShaft { plant, applied_torque: u }, &mut x, h).unwrap();
-    }
-    run
+        (out.u, out)
+    })
 }
 
 /// The delayed loop whose predictor uses the model's estimate `T_z_hat + T_d_hat + U_hat` as
@@ -75,24 +48,17 @@ fn simulate(plant: &BallScrew, params: ControllerParams, duration: f64, kind: Lo
 fn simulate_model_predicted(plant: &BallScrew, params: ControllerParams, duration: f64) -> Run {
     let h = params.sample_period;
     let mut ctrl = FrictionController::new(params).unwrap();
-    let mut integrator = Dopri5::new(1e-10, plant.state_scale());
-    let mut x = [0.0; 3];
-    let none = ReferenceSample::default();
-    let mut acting = ctrl.control(0.0, 0.0, 0.0, &none);
-    let mut run = Run { time: vec![], error: vec![], torque: vec![] };
-    for k in 0..(duration / h).round() as usize {
-        let t = k as f64 * h;
-        let measured = ctrl.evaluate(t, x[0], x[1], &none);
-        let at_measurement = ctrl.commit(t, &measured, acting.u, acting.u_unsaturated).unwrap();
+    let mut acting = ctrl.control(0.0, 0.0, 0.0, &NONE);
+    run_loop(plant, h, duration, |s| {
+        let [q, v, _] = s.state;
+        let measured = ctrl.evaluate(s.t, q, v, &NONE);
+        let at_measurement = ctrl.commit(s.t, &measured, acting.u, acting.u_unsaturated).unwrap();
         let model = at_measurement.t_z_hat + at_measurement.t_d_hat + at_measurement.u_hat;
-        let predicted = ShaftPredictor::new(&params.nominal, h).predict(x[0], x[1], acting.u, model);
-        run.time.push(t);
-        run.error.push(paper_reference(t).position - x[0]);
-        run.torque.push(acting.u);
-        integrator.advance(&DrivenShaft { plant, applied_torque: acting.u }, &mut x, h).unwrap();
-        acting = ctrl.control(t + h, predicted.position, predicted.velocity, &none);
-    }
-    run
+        let predicted = ShaftPredictor::new(&params.nominal, h).predict(q, v, acting.u, model);
+        let applied = acting;
+        acting = ctrl.control(s.t + h, predicted.position, predicted.velocity, &NONE);
+        (applied.u, applied)
+    })
 }
 
 fn params(mode: i32) -> ControllerParams {

@@ -160,7 +160,19 @@ fn validation_names_the_parameter() {
     assert_eq!(err(ControllerParams { rfnn_lr_r: -1.0, ..d }), "rfnn_lr_r = -1 must be >= 0");
     assert_eq!(err(ControllerParams { beta: f64::NAN, ..d }), "beta = NaN is not finite");
     assert_eq!(err(ControllerParams { rfnn_lr_r: f64::INFINITY, ..d }), "rfnn_lr_r = inf is not finite");
-    assert!(err(ControllerParams { mode: 3, ..d }).starts_with("mode = 3 must be"));
+    assert!(err(ControllerParams { mode: 6, ..d }).starts_with("mode = 6 must be"));
+    assert_eq!(err(ControllerParams { dob_bandwidth: 0.0, ..d }), "dob_bandwidth = 0 must be > 0");
+    let pid = ControllerParams::default().pid;
+    assert_eq!(err(ControllerParams { pid: crate::control::pid::PidGains { ki: -1.0, ..pid }, ..d }), "pid_ki = -1 must be >= 0");
+    let map = ControllerParams::default().map;
+    assert_eq!(
+        err(ControllerParams { map: crate::control::friction_map::FrictionMapConfig { velocity_range: -1.0, ..map }, ..d }),
+        "map_velocity_range = -1 must be > 0"
+    );
+    assert_eq!(
+        err(ControllerParams { map: crate::control::friction_map::FrictionMapConfig { rate: f64::NAN, ..map }, ..d }),
+        "map_rate = NaN is not finite"
+    );
     assert!(err(ControllerParams { reference: -1, ..d }).starts_with("reference = -1 must be"));
     let nominal = |j: f64, f: LuGreParams| BallScrew { inertia: j, friction: f };
     let lg = LuGreParams::PAPER;

@@ -25,6 +25,9 @@
 //! The per-sample path allocates nothing; a sample costs about a dozen exponentials/divisions.
 
 use super::adaptive::ApproximationErrorEstimator;
+use super::disturbance_observer::DisturbanceObserver;
+use super::friction_map::{FrictionMap, FrictionMapConfig, MapPoint};
+use super::pid::{Pid, PidGains};
 use super::laws::{
     control_law, inertial_feedforward, saturate, Compensation, Mode, SlidingModeGains,
 };
@@ -72,6 +75,12 @@ pub struct ControllerParams {
     pub rfnn_seed: i32,
     /// delta of the learning law (not an interface variable; default e).
     pub rfnn_learning_signal: LearningSignal,
+    /// Filter bandwidth of the disturbance observer of mode 3 (rad/s).
+    pub dob_bandwidth: f64,
+    /// PID gains of mode 4.
+    pub pid: PidGains,
+    /// Friction map of mode 5.
+    pub map: FrictionMapConfig,
 }
 
 impl Default for ControllerParams {
@@ -95,9 +104,20 @@ impl Default for ControllerParams {
             rfnn_lr_r: 1.0,
             rfnn_seed: 0,
             rfnn_learning_signal: LearningSignal::TrackingError,
+            dob_bandwidth: DEFAULT_DOB_BANDWIDTH,
+            pid: DEFAULT_PID,
+            map: DEFAULT_MAP,
         }
     }
 }
+
+/// Default of `dob_bandwidth` (rad/s); see the README, "Beyond the paper".
+pub const DEFAULT_DOB_BANDWIDTH: f64 = 200.0;
+/// Defaults of `pid_kp`, `pid_ki`, `pid_kd`: [`PidGains::tuned`] for the paper's nominal model at
+/// the bandwidth whose derivative gain is the SMC's beta = 60, w = 87.74 rad/s, rounded.
+pub const DEFAULT_PID: PidGains = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
+/// Defaults of `map_velocity_range`, `map_rate`, `map_leakage`.
+pub const DEFAULT_MAP: FrictionMapConfig = FrictionMapConfig { velocity_range: 0.075, rate: 100.0, leakage: 1.0 };
 
 impl ControllerParams {
     /// The RFNN learning rates per second (`rfnn_lr_*`).
@@ -114,7 +134,14 @@ impl ControllerParams {
     pub fn validate(&self) -> Result<(), String> {
         Mode::try_from(self.mode)?;
         ReferenceSource::try_from(self.reference)?;
-        let reals: [(&str, f64); 13] = [
+        let reals: [(&str, f64); 20] = [
+            ("dob_bandwidth", self.dob_bandwidth),
+            ("pid_kp", self.pid.kp),
+            ("pid_ki", self.pid.ki),
+            ("pid_kd", self.pid.kd),
+            ("map_velocity_range", self.map.velocity_range),
+            ("map_rate", self.map.rate),
+            ("map_leakage", self.map.leakage),
             ("sample_period", self.sample_period),
             ("J", self.nominal.inertia),
             ("c1", self.c1),
@@ -162,6 +189,13 @@ impl ControllerParams {
         non_negative("rfnn_lr_m", self.rfnn_lr_m)?;
         non_negative("rfnn_lr_sigma", self.rfnn_lr_sigma)?;
         non_negative("rfnn_lr_r", self.rfnn_lr_r)?;
+        positive("dob_bandwidth", self.dob_bandwidth)?;
+        non_negative("pid_kp", self.pid.kp)?;
+        non_negative("pid_ki", self.pid.ki)?;
+        non_negative("pid_kd", self.pid.kd)?;
+        positive("map_velocity_range", self.map.velocity_range)?;
+        non_negative("map_rate", self.map.rate)?;
+        non_negative("map_leakage", self.map.leakage)?;
         Ok(())
     }
 }
@@ -191,8 +225,12 @@ pub struct ControlOutput {
     pub t_z_hat: f64,
     /// RFNN estimate T_d_hat (N.m); 0 unless mode 2.
     pub t_d_hat: f64,
-    /// U_hat (N.m), eq. 41; 0 unless mode 2.
+    /// U_hat (N.m), eq. 41; 0 unless mode 2 or 5.
     pub u_hat: f64,
+    /// Disturbance observer estimate d_hat (N.m); 0 unless mode 3.
+    pub t_dob: f64,
+    /// Learned friction map F_map(qdot_d) (N.m); 0 unless mode 5.
+    pub t_map: f64,
 }
 
 /// The law evaluated at a sample instant, with the intermediate values that the state
@@ -205,6 +243,7 @@ pub struct Evaluation {
     velocity: f64,
     inertial_feedforward: f64,
     rfnn_pass: RfnnForward,
+    map_point: Option<MapPoint>,
 }
 
 /// The sampled controller. Plain data (`Copy`), no heap.
@@ -218,6 +257,9 @@ pub struct FrictionController {
     observer: FrictionStateObserver,
     approximation: ApproximationErrorEstimator,
     rfnn: Rfnn,
+    disturbance_observer: DisturbanceObserver,
+    pid: Pid,
+    map: FrictionMap,
 }
 
 impl Evaluation {
@@ -248,6 +290,9 @@ impl FrictionController {
             observer: FrictionStateObserver::new(&params.nominal, params.k1, params.sample_period),
             approximation: ApproximationErrorEstimator::new(params.eta),
             rfnn,
+            disturbance_observer: DisturbanceObserver::new(&params.nominal, params.sample_period, params.dob_bandwidth),
+            pid: Pid::default(),
+            map: FrictionMap::new(params.map),
         })
     }
 
@@ -307,12 +352,16 @@ impl FrictionController {
         let phi = nominal.friction.phi(qdot);
         let z_hat = self.observer.bristle_deflection_estimate(s, error.position);
         let t_z_hat = phi * z_hat;
-        let (rfnn_pass, t_d_hat, u_hat) = if self.mode.uses_estimators() {
+        let (rfnn_pass, t_d_hat) = if self.mode.uses_estimators() {
             let pass = self.rfnn.forward(error.position, error.velocity);
-            (pass, pass.output, self.approximation.estimate())
+            (pass, pass.output)
         } else {
-            (RfnnForward::default(), 0.0, 0.0)
+            (RfnnForward::default(), 0.0)
         };
+        let u_hat = if self.mode.uses_approximation_error() { self.approximation.estimate() } else { 0.0 };
+        let t_dob = if self.mode == Mode::SmcDob { self.disturbance_observer.estimate_with(qdot) } else { 0.0 };
+        let map_point = (self.mode == Mode::SobMap).then(|| self.map.locate(&reference));
+        let t_map = map_point.map_or(0.0, |p| self.map.value(&p));
         let feedforward = inertial_feedforward(nominal, &self.gains, &reference, &error);
         let sigma3 = nominal.friction.damping + nominal.friction.viscous;
         // = laws::nominal_torque, with the feedforward term kept for eq. 38.
@@ -321,8 +370,14 @@ impl FrictionController {
             friction_state: t_z_hat,
             lumped_uncertainty: t_d_hat,
             approximation_error: u_hat,
+            disturbance: t_dob,
+            friction_map: t_map,
         };
-        let u_unsaturated = control_law(self.mode, u_nominal, &compensation);
+        let base = match self.mode {
+            Mode::Pid => self.pid.law(&self.params.pid, nominal, &reference, &error),
+            _ => u_nominal,
+        };
+        let u_unsaturated = control_law(self.mode, base, &compensation);
         Evaluation {
             output: ControlOutput {
                 u: saturate(u_unsaturated, self.params.u_max),
@@ -338,12 +393,15 @@ impl FrictionController {
                 t_z_hat,
                 t_d_hat,
                 u_hat,
+                t_dob,
+                t_map,
             },
             error,
             position: q,
             velocity: qdot,
             inertial_feedforward: feedforward,
             rfnn_pass,
+            map_point,
         }
     }
 
@@ -357,6 +415,12 @@ impl FrictionController {
             Err("observer state w")
         } else if !self.approximation.estimate().is_finite() {
             Err("U_hat")
+        } else if !self.disturbance_observer.estimate().is_finite() {
+            Err("disturbance observer estimate")
+        } else if !self.pid.error_integral().is_finite() {
+            Err("PID integral")
+        } else if !self.map.is_finite() {
+            Err("friction map")
         } else {
             self.rfnn.check_finite()
         }
@@ -414,11 +478,24 @@ impl FrictionController {
             inertial_feedforward: ev.inertial_feedforward,
             phi: out.phi,
             applied_torque,
-            lumped_uncertainty: out.t_d_hat,
+            // The observer subtracts whatever the law adds for the mismatch (eq. 38).
+            lumped_uncertainty: out.t_d_hat + out.t_map,
             approximation_error: out.u_hat,
         });
-        if self.mode.uses_estimators() {
+        if self.mode.uses_approximation_error() {
             next.approximation.advance(out.s, h, applied_unsaturated, u_max);
+        }
+        match (self.mode, ev.map_point) {
+            (Mode::SmcDob, _) => next.disturbance_observer.advance(ev.velocity, applied_torque),
+            (Mode::Pid, _) => next.pid.advance(&ev.error, h, applied_unsaturated, u_max),
+            (Mode::SobMap, Some(point)) => {
+                if integration_allowed(applied_unsaturated, u_max, out.u_hat) {
+                    next.map.learn(&point, out.u_hat, h);
+                }
+            }
+            _ => {}
+        }
+        if self.mode.uses_estimators() {
             let delta = match self.rfnn.config.signal {
                 LearningSignal::TrackingError => out.e,
                 LearningSignal::SlidingVariable => out.s,

@@ -11,8 +11,13 @@
 //! | [`Mode::Smc`] (0) | eq. 11 without the friction term T_z | none |
 //! | [`Mode::Sob`] (1) | eq. 20 without T_d_hat | `T_z_hat = Phi(qdot)*z_hat` |
 //! | [`Mode::SobRfnr`] (2) | eq. 34 | `T_z_hat + T_d_hat + U_hat` |
+//! | [`Mode::SmcDob`] (3) | eq. 11 + disturbance observer | `d_hat` ([`super::disturbance_observer`]) |
+//! | [`Mode::Pid`] (4) | PID + feedforward ([`super::pid`]) replaces the nominal part | none |
+//! | [`Mode::SobMap`] (5) | eq. 20 + learned friction map | `T_z_hat + F_map(qdot_d) + U_hat` ([`super::friction_map`]) |
 //!
-//! The command sent to the actuator is the law clipped to `+-u_max` ([`saturate`]).
+//! Modes 3-5 are not in the paper: they are the baselines and the learning estimator of
+//! "Beyond the paper" in the README. The command sent to the actuator is the law clipped to
+//! `+-u_max` ([`saturate`]).
 
 use super::reference::ReferenceSample;
 use super::sliding_surface::TrackingError;
@@ -27,6 +32,12 @@ pub enum Mode {
     Sob = 1,
     /// 2: SOB + RFNN estimator + approximation-error estimator, eq. 34.
     SobRfnr = 2,
+    /// 3: SMC + disturbance observer on the nominal rigid body (no friction model).
+    SmcDob = 3,
+    /// 4: PID with velocity and acceleration feedforward.
+    Pid = 4,
+    /// 5: SOB + friction map learned over the desired velocity + U_hat (eq. 41).
+    SobMap = 5,
 }
 
 impl TryFrom<i32> for Mode {
@@ -36,7 +47,12 @@ impl TryFrom<i32> for Mode {
             0 => Ok(Mode::Smc),
             1 => Ok(Mode::Sob),
             2 => Ok(Mode::SobRfnr),
-            _ => Err(format!("mode = {value} must be 0 (SMC), 1 (SOB) or 2 (SOB+RFNR)")),
+            3 => Ok(Mode::SmcDob),
+            4 => Ok(Mode::Pid),
+            5 => Ok(Mode::SobMap),
+            _ => Err(format!(
+                "mode = {value} must be 0 (SMC), 1 (SOB), 2 (SOB+RFNR), 3 (SMC+DOB), 4 (PID) or 5 (SOB+map)"
+            )),
         }
     }
 }
@@ -45,13 +61,17 @@ impl Mode {
     /// Whether the law adds the observer's friction estimate T_z_hat.
     #[inline]
     pub fn uses_observer(self) -> bool {
-        !matches!(self, Mode::Smc)
+        matches!(self, Mode::Sob | Mode::SobRfnr | Mode::SobMap)
     }
-    /// Whether the law adds T_d_hat and U_hat (and so whether the RFNN and the U_hat
-    /// estimator run).
+    /// Whether the law adds T_d_hat and U_hat (and so whether the RFNN runs).
     #[inline]
     pub fn uses_estimators(self) -> bool {
         matches!(self, Mode::SobRfnr)
+    }
+    /// Whether the law adds U_hat (eq. 41), so whether the estimator runs.
+    #[inline]
+    pub fn uses_approximation_error(self) -> bool {
+        matches!(self, Mode::SobRfnr | Mode::SobMap)
     }
 }
 
@@ -99,13 +119,22 @@ pub struct Compensation {
     pub lumped_uncertainty: f64,
     /// `U_hat`, the approximation-error estimate (eq. 41).
     pub approximation_error: f64,
+    /// `d_hat` of the disturbance observer (mode 3).
+    pub disturbance: f64,
+    /// `F_map(qdot_d)`, the learned friction map (mode 5).
+    pub friction_map: f64,
 }
 
-/// The unsaturated law of `mode`: eq. 11 (no friction term), eq. 20 (without T_d_hat) or eq. 34.
+/// The unsaturated law of `mode`: eq. 11 (no friction term), eq. 20 (without T_d_hat), eq. 34,
+/// or a baseline. For [`Mode::Pid`] `nominal_torque` is the PID torque, which stands alone.
 #[inline]
 pub fn control_law(mode: Mode, nominal_torque: f64, compensation: &Compensation) -> f64 {
     match mode {
-        Mode::Smc => nominal_torque,
+        Mode::Smc | Mode::Pid => nominal_torque,
+        Mode::SmcDob => nominal_torque + compensation.disturbance,
+        Mode::SobMap => {
+            nominal_torque + compensation.friction_state + compensation.friction_map + compensation.approximation_error
+        }
         Mode::Sob => nominal_torque + compensation.friction_state,
         Mode::SobRfnr => {
             nominal_torque
@@ -132,7 +161,8 @@ mod tests {
         assert_eq!(Mode::try_from(0), Ok(Mode::Smc));
         assert_eq!(Mode::try_from(1), Ok(Mode::Sob));
         assert_eq!(Mode::try_from(2), Ok(Mode::SobRfnr));
-        assert!(Mode::try_from(3).unwrap_err().starts_with("mode = 3"));
+        assert_eq!(Mode::try_from(5), Ok(Mode::SobMap));
+        assert!(Mode::try_from(6).unwrap_err().starts_with("mode = 6"));
         assert!(Mode::try_from(-1).is_err());
         assert_eq!(Mode::SobRfnr as i32, 2);
     }
@@ -146,10 +176,19 @@ mod tests {
         let u0 = nominal_torque(&plant, &gains, &r, &err, 0.022, 0.5);
         let expected = 0.246 * (2.0 * -2e-3 + 0.3 + 1.0 * 1e-3) + (4.7 + 0.05) * 0.022 + 60.0 * 0.5;
         assert!((u0 - expected).abs() < 1e-14);
-        let c = Compensation { friction_state: 0.1, lumped_uncertainty: 0.01, approximation_error: 0.001 };
+        let c = Compensation {
+            friction_state: 0.1,
+            lumped_uncertainty: 0.01,
+            approximation_error: 0.001,
+            disturbance: 0.2,
+            friction_map: 0.03,
+        };
         assert_eq!(control_law(Mode::Smc, u0, &c), u0);
         assert_eq!(control_law(Mode::Sob, u0, &c), u0 + 0.1);
         assert_eq!(control_law(Mode::SobRfnr, u0, &c), u0 + 0.1 + 0.01 + 0.001);
+        assert_eq!(control_law(Mode::SmcDob, u0, &c), u0 + 0.2);
+        assert_eq!(control_law(Mode::Pid, u0, &c), u0);
+        assert_eq!(control_law(Mode::SobMap, u0, &c), u0 + 0.1 + 0.03 + 0.001);
         let _ = LuGreParams::PAPER;
     }
 

@@ -8,13 +8,18 @@
 //! - [`rfnn`]: the 2-5-5-1 recurrent fuzzy neural network and its learning law (eqs. 21-33);
 //! - [`adaptive`]: the approximation-error estimator (eq. 41, misprint 3);
 //! - [`controller`]: [`FrictionController`], everything tied together per sample;
-//! - [`prediction`], [`delayed`]: the one-sample computation delay with a predicted shaft state.
+//! - [`prediction`], [`delayed`]: the one-sample computation delay with a predicted shaft state;
+//! - [`rigid_shaft`]: the exact discretisation of the nominal rigid body they and the baselines use;
+//! - beyond the paper: [`disturbance_observer`] (mode 3), [`pid`] (mode 4), [`friction_map`] (mode 5).
 
 pub mod adaptive;
 pub mod controller;
 pub mod delayed;
+pub mod disturbance_observer;
+pub mod friction_map;
 pub mod laws;
 pub mod observer;
+pub mod pid;
 pub mod prediction;
 pub mod reference;
 pub mod rigid_shaft;

@@ -2,6 +2,8 @@
 //! nothing shared with `Dopri5`).
 #![allow(dead_code)]
 
+pub mod closed_loop;
+
 use frictionfmu::integrator::OdeSystem;
 
 /// One classic RK4 step of length `h`.

@@ -18,6 +18,8 @@ pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 
 use crate::control::controller::{ControlOutput, ControllerParams, Evaluation, FrictionController as Controller};
 use crate::control::delayed::ComputationDelay;
+use crate::control::friction_map::FrictionMapConfig;
+use crate::control::pid::PidGains;
 use crate::control::reference::ReferenceSample;
 use crate::control::rfnn::LearningSignal;
 use crate::model::{Model, StepError, Warn};
@@ -102,6 +104,13 @@ fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
         rfnn_lr_r: get(Var::rfnn_lr_r),
         rfnn_seed: integer("rfnn_seed", get(Var::rfnn_seed))?,
         rfnn_learning_signal,
+        dob_bandwidth: get(Var::dob_bandwidth),
+        pid: PidGains { kp: get(Var::pid_kp), ki: get(Var::pid_ki), kd: get(Var::pid_kd) },
+        map: FrictionMapConfig {
+            velocity_range: get(Var::map_velocity_range),
+            rate: get(Var::map_rate),
+            leakage: get(Var::map_leakage),
+        },
     })
 }
 
@@ -238,6 +247,8 @@ impl Model for FrictionController {
             (Var::T_z_hat, output.t_z_hat),
             (Var::T_d_hat, output.t_d_hat),
             (Var::U_hat, output.u_hat),
+            (Var::T_dob, output.t_dob),
+            (Var::T_map, output.t_map),
         ];
         if let Some((var, value)) = served.iter().find(|(_, value)| !value.is_finite()) {
             return Err(format!(

@@ -44,9 +44,9 @@ crate::declare_variables! {
         .initial_depends_on(&["mode", "reference", "rfnn_e_scale", "rfnn_edot_scale", "rfnn_seed"])
         .description("RFNN estimate of the lumped friction uncertainty (eqs. 21-28)");
     U_hat: Real, Output, Discrete => .unit("N.m")
-        .description("Adaptive estimate of the RFNN approximation error (eq. 41)");
+        .description("Adaptive estimate of the RFNN approximation error (eq. 41); modes 2 and 5");
     mode: Integer, Parameter, Fixed => .start(2.0)
-        .description("0 = SMC (eq. 11 without the friction term), 1 = SOB (eq. 20 without T_d_hat), 2 = SOB+RFNR (eq. 34)");
+        .description("0 = SMC (eq. 11 without the friction term), 1 = SOB (eq. 20 without T_d_hat), 2 = SOB+RFNR (eq. 34), 3 = SMC + disturbance observer, 4 = PID with velocity and acceleration feedforward, 5 = SOB + friction map learned over the desired velocity");
     reference: Integer, Parameter, Fixed => .start(1.0)
         .description("0 = external inputs q_ref, qdot_ref, qddot_ref; 1 = paper profile 0.2*(1-exp(-2*pi*0.3*t))*sin(2*pi*0.05*t)");
     sample_period: Real, Parameter, Fixed => .unit("s").start(0.004)
@@ -97,6 +97,24 @@ crate::declare_variables! {
         .description("Output error delta of the RFNN learning law: 0 = e (gradient of e^2/2, eq. 29), 1 = s; not in the contract v1");
     computation_delay: Integer, Parameter, Fixed => .start(0.0).min(0.0).max(1.0)
         .description("0 = u at t_k from the inputs set at t_k (direct feedthrough); 1 = u served on [t_k, t_k+1) computed at t_k-1 from the inputs set then, at the plant state predicted one sample ahead: no direct feedthrough, the same trajectory in Gauss-Seidel and Jacobi masters");
+    dob_bandwidth: Real, Parameter, Fixed => .unit("rad/s").start(200.0)
+        .description("Mode 3: bandwidth of the disturbance observer's low-pass filter (> 0)");
+    pid_kp: Real, Parameter, Fixed => .unit("N.m/rad").start(5682.0)
+        .description("Mode 4: proportional gain (>= 0); default: triple pole at 87.7 rad/s on the nominal rigid body");
+    pid_ki: Real, Parameter, Fixed => .unit("N.m/(rad.s)").start(1.662e5)
+        .description("Mode 4: integral gain (>= 0)");
+    pid_kd: Real, Parameter, Fixed => .unit("N.m.s/rad").start(60.0)
+        .description("Mode 4: derivative gain (>= 0)");
+    map_velocity_range: Real, Parameter, Fixed => .unit("rad/s").start(0.075)
+        .description("Mode 5: desired speed of the friction map's last node (> 0)");
+    map_rate: Real, Parameter, Fixed => .unit("1/s").start(100.0)
+        .description("Mode 5: learning rate of the friction map from U_hat (>= 0)");
+    map_leakage: Real, Parameter, Fixed => .unit("1/s").start(1.0)
+        .description("Mode 5: leakage of the friction map's weights (>= 0)");
+    T_dob: Real, Output, Discrete => .unit("N.m").depends_on(TRACKING_INPUTS)
+        .description("Mode 3: disturbance observer estimate of every torque the nominal rigid body misses");
+    T_map: Real, Output, Discrete => .unit("N.m").depends_on(&["qdot_ref", "qddot_ref"])
+        .description("Mode 5: learned friction map F_map(qdot_d)");
 }
 
 pub const INFO: ModelInfo = ModelInfo {

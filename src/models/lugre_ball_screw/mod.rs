@@ -21,6 +21,18 @@ fn finite(name: &str, value: f64) -> Result<f64, String> {
     if value.is_finite() { Ok(value) } else { Err(format!("{name} = {value} is not finite")) }
 }
 
+/// Names what is not finite at `state`: the friction torque or a derivative (an extreme initial
+/// state or tuning can overflow them even when every value is finite).
+fn check_dynamics(plant: &BallScrew, state: &ShaftState) -> Result<(), &'static str> {
+    if !plant.friction_torque(state).is_finite() {
+        Err("friction torque T_f")
+    } else if !plant.derivative(&state.to_array(), 0.0).iter().all(|d| d.is_finite()) {
+        Err("state derivative")
+    } else {
+        Ok(())
+    }
+}
+
 impl LuGreBallScrew {
     /// Encoder reading: q rounded down to a whole count of `2*pi/encoder_counts`.
     fn measured_position(&self) -> f64 {
@@ -67,16 +79,32 @@ impl Model for LuGreBallScrew {
             bristle_deflection: finite("z0", get(Var::z0))?,
         };
         let plant = BallScrew { inertia, friction };
+        check_dynamics(&plant, &state).map_err(|what| {
+            format!(
+                "the initial state q0 = {:?}, qdot0 = {:?}, z0 = {:?} gives a non-finite {what}",
+                state.position, state.velocity, state.bristle_deflection
+            )
+        })?;
         Ok(LuGreBallScrew { integrator: Dopri5::new(tolerance, plant.state_scale()), plant, state, encoder_counts })
     }
 
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
-        values[Var::q.index()] = self.state.position;
-        values[Var::qdot.index()] = self.state.velocity;
-        values[Var::z.index()] = self.state.bristle_deflection;
-        values[Var::T_f.index()] = self.plant.friction_torque(&self.state);
-        values[Var::q_meas.index()] = self.measured_position();
-        // The integrator refuses non-finite states, so the outputs are finite.
+        let outputs = [
+            (Var::q, self.state.position),
+            (Var::qdot, self.state.velocity),
+            (Var::z, self.state.bristle_deflection),
+            (Var::T_f, self.plant.friction_torque(&self.state)),
+            (Var::q_meas, self.measured_position()),
+        ];
+        // The integrator refuses non-finite states and `new`/`retune` refuse states whose
+        // friction overflows, so this holds; it is checked all the same, as nothing non-finite
+        // may be served (nor stored, where an FMU state would copy it).
+        if let Some((var, value)) = outputs.iter().find(|(_, value)| !value.is_finite()) {
+            return Err(format!("output {} = {value} is not finite", VARIABLES[var.index()].name));
+        }
+        for (var, value) in outputs {
+            values[var.index()] = value;
+        }
         Ok(())
     }
 
@@ -104,6 +132,8 @@ impl Model for LuGreBallScrew {
         let friction = lugre_params_from!(values, Var);
         friction.validate(LuGreParams::NAMES)?;
         let plant = BallScrew { friction, ..self.plant };
+        check_dynamics(&plant, &self.state)
+            .map_err(|what| format!("these friction parameters give a non-finite {what} at the current state"))?;
         let mut integrator = Dopri5::new(self.integrator.tolerance(), plant.state_scale());
         integrator.set_memory(self.integrator.memory())?;
         self.plant = plant;
