@@ -55,13 +55,14 @@ def paper_reference(t):
 
 
 # ---------------------------------------------------------------- parameter validation
-BAD = [("mode", 3), ("mode", -1), ("reference", 2), ("reference", -1), ("sample_period", 0.0),
+BAD = [("mode", 6), ("mode", -1), ("reference", 2), ("reference", -1), ("sample_period", 0.0),
        ("sample_period", -0.004), ("c1", 0.0), ("beta", 0.0), ("u_max", 0.0), ("u_max", -3.0),
        ("rfnn_e_scale", 0.0), ("rfnn_edot_scale", 0.0), ("c2", -1.0), ("k1", -1.0), ("eta", -1.0),
        ("rfnn_lr_w", -1.0), ("rfnn_lr_m", -1.0), ("rfnn_lr_sigma", -1.0), ("rfnn_lr_r", -1.0),
        ("sigma1", 0.0), ("sigma1", -1.0), ("J", 0.0), ("J", -0.246), ("sigma0", 0.0),
        ("sigma2", -0.1), ("T_c", 0.0), ("T_s", 0.05), ("qdot_s", 0.0), ("stribeck_exponent", 0.0),
-       ("rfnn_learning_signal", 2), ("rfnn_learning_signal", -1)]
+       ("rfnn_learning_signal", 2), ("rfnn_learning_signal", -1), ("dob_bandwidth", 0.0), ("pid_kp", -1.0),
+       ("map_velocity_range", 0.0), ("map_rate", -1.0), ("map_leakage", -1.0)]
 REAL_PARAMS = ["sample_period", "J", "sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s",
                "stribeck_exponent", "c1", "c2", "beta", "k1", "eta", "u_max", "rfnn_e_scale",
                "rfnn_edot_scale", "rfnn_lr_w", "rfnn_lr_m", "rfnn_lr_sigma", "rfnn_lr_r"]
@@ -515,7 +516,9 @@ def test_outputs_are_never_silently_non_finite(ctrl, case):
 @pytest.mark.parametrize("ratio", [1.5, 2.0, 2.5, 3.0])
 def test_step_longer_than_sample_period_warns_once(ctrl, ratio):
     """Each doStep longer than sample_period returns fmi2Warning (it runs samples with inputs
-    held from the step's start); the log holds exactly one warning, mentioning sample_period."""
+    held from the step's start); the log holds exactly one such warning, mentioning sample_period.
+    (Reading u after each step and then setting new inputs is also the Jacobi call order, which
+    has its own warning, logged once: test_call_order.py.)"""
     s = new(ctrl)
     try:
         h = ratio * TS
@@ -525,9 +528,11 @@ def test_step_longer_than_sample_period_warns_once(ctrl, ratio):
             statuses.append(H.raw_do_step(s, k * h, h))
             outputs(ctrl, s)
         assert statuses == [H.WARNING] * 10, statuses
-        warnings = [m for _, st, _, m in s.log.records if st == H.WARNING]
-        assert len(warnings) == 1, s.log.dump()
-        assert "sample_period" in warnings[0].decode(), warnings
+        warnings = [m.decode() for _, st, _, m in s.log.records if st == H.WARNING]
+        slow = [m for m in warnings if "falls inside the communication step" in m]
+        assert len(slow) == 1, s.log.dump()
+        assert "sample_period" in slow[0], warnings
+        assert all("computation_delay = 1" in m for m in warnings if m not in slow) and len(warnings) <= 2, warnings
         assert not s.log.errors()
     finally:
         H.close(s)
