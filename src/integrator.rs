@@ -19,6 +19,17 @@ pub trait OdeSystem<const N: usize> {
     fn derivative(&self, x: &[f64; N]) -> [f64; N];
 }
 
+/// An [`OdeSystem`] that also gives its Jacobian `df/dx`, for linearly implicit methods
+/// ([`Rosenbrock`](crate::rosenbrock::Rosenbrock)).
+pub trait OdeJacobian<const N: usize>: OdeSystem<N> {
+    fn jacobian(&self, x: &[f64; N]) -> nalgebra::SMatrix<f64, N, N>;
+
+    /// Both at one point; override when they share work (the plant's share one `exp`).
+    fn derivative_with_jacobian(&self, x: &[f64; N]) -> ([f64; N], nalgebra::SMatrix<f64, N, N>) {
+        (self.derivative(x), self.jacobian(x))
+    }
+}
+
 /// Why [`Dopri5::advance`] failed. The state is left unchanged in every case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum IntegrationError {
@@ -148,6 +159,18 @@ impl<const N: usize> Dopri5<N> {
 
     pub fn scale(&self) -> [f64; N] {
         self.scale
+    }
+
+    /// Changes the error scale (e.g. after a friction parameter is retuned); refuses a scale
+    /// that is not finite and > 0 in every component, keeping the old one.
+    pub fn set_scale(&mut self, scale: [f64; N]) -> Result<(), String> {
+        for (i, s) in scale.iter().enumerate() {
+            if !(s.is_finite() && *s > 0.0) {
+                return Err(format!("scale[{i}] = {s} must be finite and > 0"));
+            }
+        }
+        self.scale = scale;
+        Ok(())
     }
 
     /// The step the next sub-step will try (None after [`reset`](Self::reset)).
@@ -315,9 +338,7 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
-    /// One DOPRI5 step of size `step` from `x` with `k1 = f(x)`. Returns the 5th-order
-    /// solution, its derivative (the next k1) and the scaled error norm; `None` if a stage is
-    /// not finite (the caller shrinks the step).
+    /// One DOPRI5 step (see [`dopri5_step`]); `None` if a stage is not finite.
     fn try_step<S: OdeSystem<N>>(
         &mut self,
         system: &S,
@@ -325,50 +346,11 @@ impl<const N: usize> Dopri5<N> {
         k1: &[f64; N],
         step: f64,
     ) -> Option<([f64; N], [f64; N], f64)> {
-        let stage = |coefficients: &[(f64, &[f64; N])]| -> [f64; N] {
-            let mut y = *x;
-            for (i, yi) in y.iter_mut().enumerate() {
-                let increment: f64 = coefficients.iter().map(|(a, k)| a * k[i]).sum();
-                *yi += step * increment;
-            }
-            y
-        };
-        let k2 = self.evaluate(system, &stage(&[(A21, k1)])).ok()?;
-        let k3 = self
-            .evaluate(system, &stage(&[(A31, k1), (A32, &k2)]))
-            .ok()?;
-        let k4 = self
-            .evaluate(system, &stage(&[(A41, k1), (A42, &k2), (A43, &k3)]))
-            .ok()?;
-        let k5 = self
-            .evaluate(
-                system,
-                &stage(&[(A51, k1), (A52, &k2), (A53, &k3), (A54, &k4)]),
-            )
-            .ok()?;
-        let k6 = self
-            .evaluate(
-                system,
-                &stage(&[(A61, k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)]),
-            )
-            .ok()?;
-        let new_x = stage(&[(B1, k1), (B3, &k3), (B4, &k4), (B5, &k5), (B6, &k6)]);
-        if !all_finite(&new_x) {
-            return None;
-        }
-        let k7 = self.evaluate(system, &new_x).ok()?;
-
-        let mut error: f64 = 0.0;
-        for i in 0..N {
-            let estimate = step
-                * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let allowed = self.tolerance * (self.scale[i] + x[i].abs().max(new_x[i].abs()));
-            error = error.max(estimate.abs() / allowed);
-        }
-        error.is_finite().then_some((new_x, k7, error))
+        dopri5_step(system, x, k1, step, self.tolerance, &self.scale, &mut self.stats)
+            .map(|s| (s.new_x, s.k7, s.error))
     }
 
-    /// Starting step (Hairer, *Solving ODEs I*, sec. II.4, "starting step size"), at most `h`.
+    /// Starting step (see [`starting_step`]), at most `h`.
     fn initial_step<S: OdeSystem<N>>(
         &mut self,
         system: &S,
@@ -376,35 +358,129 @@ impl<const N: usize> Dopri5<N> {
         k1: &[f64; N],
         h: f64,
     ) -> Result<f64, IntegrationError> {
-        let (tolerance, scale) = (self.tolerance, self.scale);
-        let weight = |i: usize| tolerance * (scale[i] + x[i].abs());
-        let norm = |v: &[f64; N]| (0..N).map(|i| (v[i] / weight(i)).abs()).fold(0.0, f64::max);
-        let state_norm = norm(x);
-        let slope_norm = norm(k1);
-        let mut step = if state_norm < 1e-5 || slope_norm < 1e-5 {
-            1e-6 * h
-        } else {
-            0.01 * state_norm / slope_norm
-        };
-        step = step.min(h);
-        let mut probe = *x;
-        for i in 0..N {
-            probe[i] += step * k1[i];
-        }
-        let k_probe = self.evaluate(system, &probe)?;
-        let mut difference = [0.0; N];
-        for i in 0..N {
-            difference[i] = k_probe[i] - k1[i];
-        }
-        let curvature = norm(&difference) / step;
-        let largest = curvature.max(slope_norm);
-        let order_based = if largest <= 1e-15 {
-            (1e-3 * step).max(1e-6 * h)
-        } else {
-            (0.01 / largest).powf(0.2)
-        };
-        Ok((100.0 * step).min(order_based).min(h))
+        starting_step(system, x, k1, h, self.tolerance, &self.scale, &mut self.stats)
     }
+}
+
+/// The result of one DOPRI5 step.
+pub(crate) struct Dopri5Step<const N: usize> {
+    /// The 5th-order solution.
+    pub new_x: [f64; N],
+    /// f(new_x): the first stage of the next step (FSAL).
+    pub k7: [f64; N],
+    /// Scaled error norm (max over the components of |estimate_i|/(tolerance*(scale_i + |x_i|))).
+    pub error: f64,
+    /// Hairer's stiffness estimate `|h*lambda|^2 ~ h^2*|k7 - k6|^2/|new_x - y6|^2` (stages 6 and 7
+    /// are both at c = 1; *Solving ODEs II*, sec. IV.2, eq. 2.11; dopri5.f): the step is
+    /// stability-limited where it exceeds 3.25^2.
+    pub stiffness_squared: f64,
+}
+
+/// One DOPRI5 step of size `step` from `x` with `k1 = f(x)`; `None` if a stage is not finite
+/// (the caller shrinks the step). Evaluations are counted in `stats`.
+#[inline]
+pub(crate) fn dopri5_step<const N: usize, S: OdeSystem<N>>(
+    system: &S,
+    x: &[f64; N],
+    k1: &[f64; N],
+    step: f64,
+    tolerance: f64,
+    scale: &[f64; N],
+    stats: &mut StepStats,
+) -> Option<Dopri5Step<N>> {
+    let h = step;
+    let mut evaluate = |y: &[f64; N]| -> Option<[f64; N]> {
+        stats.evaluations += 1;
+        let d = system.derivative(y);
+        all_finite(&d).then_some(d)
+    };
+    let mut y = [0.0; N];
+    for i in 0..N {
+        y[i] = x[i] + h * (A21 * k1[i]);
+    }
+    let k2 = evaluate(&y)?;
+    for i in 0..N {
+        y[i] = x[i] + h * (A31 * k1[i] + A32 * k2[i]);
+    }
+    let k3 = evaluate(&y)?;
+    for i in 0..N {
+        y[i] = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+    }
+    let k4 = evaluate(&y)?;
+    for i in 0..N {
+        y[i] = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+    }
+    let k5 = evaluate(&y)?;
+    for i in 0..N {
+        y[i] = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+    }
+    let y6 = y;
+    let k6 = evaluate(&y6)?;
+    let mut new_x = [0.0; N];
+    for i in 0..N {
+        new_x[i] = x[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+    }
+    if !all_finite(&new_x) {
+        return None;
+    }
+    let k7 = evaluate(&new_x)?;
+
+    let mut error: f64 = 0.0;
+    let (mut slope_change, mut point_change) = (0.0, 0.0);
+    for i in 0..N {
+        let estimate = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        let allowed = tolerance * (scale[i] + x[i].abs().max(new_x[i].abs()));
+        error = error.max(estimate.abs() / allowed);
+        slope_change += (k7[i] - k6[i]) * (k7[i] - k6[i]);
+        point_change += (new_x[i] - y6[i]) * (new_x[i] - y6[i]);
+    }
+    let stiffness_squared = if point_change > 0.0 { h * h * slope_change / point_change } else { 0.0 };
+    error.is_finite().then_some(Dopri5Step { new_x, k7, error, stiffness_squared })
+}
+
+/// Starting step (Hairer, *Solving ODEs I*, sec. II.4, "starting step size"), at most `h`, from
+/// `x` with `k1 = f(x)`; costs one evaluation of f (counted in `stats`). Shared by the
+/// integrators of this crate.
+pub(crate) fn starting_step<const N: usize, S: OdeSystem<N>>(
+    system: &S,
+    x: &[f64; N],
+    k1: &[f64; N],
+    h: f64,
+    tolerance: f64,
+    scale: &[f64; N],
+    stats: &mut StepStats,
+) -> Result<f64, IntegrationError> {
+    let weight = |i: usize| tolerance * (scale[i] + x[i].abs());
+    let norm = |v: &[f64; N]| (0..N).map(|i| (v[i] / weight(i)).abs()).fold(0.0, f64::max);
+    let state_norm = norm(x);
+    let slope_norm = norm(k1);
+    let mut step = if state_norm < 1e-5 || slope_norm < 1e-5 {
+        1e-6 * h
+    } else {
+        0.01 * state_norm / slope_norm
+    };
+    step = step.min(h);
+    let mut probe = *x;
+    for i in 0..N {
+        probe[i] += step * k1[i];
+    }
+    stats.evaluations += 1;
+    let k_probe = system.derivative(&probe);
+    if !all_finite(&k_probe) {
+        return Err(IntegrationError::NonFinite);
+    }
+    let mut difference = [0.0; N];
+    for i in 0..N {
+        difference[i] = k_probe[i] - k1[i];
+    }
+    let curvature = norm(&difference) / step;
+    let largest = curvature.max(slope_norm);
+    let order_based = if largest <= 1e-15 {
+        (1e-3 * step).max(1e-6 * h)
+    } else {
+        (0.01 / largest).powf(0.2)
+    };
+    Ok((100.0 * step).min(order_based).min(h))
 }
 
 fn all_finite<const N: usize>(x: &[f64; N]) -> bool {

@@ -11,6 +11,8 @@ pub mod variables;
 pub mod integrator;
 pub mod lugre;
 pub mod plant;
+pub mod rosenbrock;
+pub mod dopri5_ros4;
 
 pub mod control;
 

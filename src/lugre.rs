@@ -78,24 +78,83 @@ impl LuGreParams {
         Ok(())
     }
 
+    /// The exponent term of eq. 4, `(|v|/qdot_s)^i`. i = 2 and i = 1 are computed exactly
+    /// without `powf` (several times the cost of a multiply; `powf(r, 1)` is `r` exactly).
+    #[inline]
+    fn stribeck_shape(&self, v: f64) -> f64 {
+        let ratio = v.abs() / self.stribeck_velocity;
+        if self.stribeck_exponent == 2.0 {
+            ratio * ratio
+        } else if self.stribeck_exponent == 1.0 {
+            ratio
+        } else {
+            ratio.powf(self.stribeck_exponent)
+        }
+    }
+
+    /// `exp(-shape)`; a shape above 746 gives 0 without calling `exp`: the result is +0 there
+    /// anyway (exp(-x) rounds to 0 for every x > 745.14), but the underflow path of `exp` is slow,
+    /// and a runaway at 57 rad/s has a shape of ~1e6.
+    #[inline]
+    fn decay(shape: f64) -> f64 {
+        if shape > 746.0 { 0.0 } else { (-shape).exp() }
+    }
+
+    /// The Stribeck decay of eq. 4, `exp(-(|v|/qdot_s)^i)`, in [0, 1].
+    #[inline]
+    pub fn stribeck_decay(&self, v: f64) -> f64 {
+        Self::decay(self.stribeck_shape(v))
+    }
+
+    /// Stribeck curve, eq. 4: `sigma0*g(v) = T_c + (T_s - T_c)*exp(-(|v|/qdot_s)^i)` (N.m).
+    #[inline]
+    pub fn stribeck_torque(&self, v: f64) -> f64 {
+        self.coulomb + (self.stiction - self.coulomb) * self.stribeck_decay(v)
+    }
+
     /// Stribeck curve divided by sigma0, eq. 4: `sigma0*g = T_c + (T_s - T_c)*exp(-(|v|/qdot_s)^i)`.
     /// Written with |v| so that a non-integer exponent is defined for v < 0.
     #[inline]
     pub fn g(&self, v: f64) -> f64 {
-        let ratio = v.abs() / self.stribeck_velocity;
-        // i = 2 is the common case; powf costs several times a multiply.
-        let shape = if self.stribeck_exponent == 2.0 {
-            ratio * ratio
+        self.stribeck_torque(v) / self.stiffness
+    }
+
+    /// `f(v) = |v|/g(v)` of eq. 3 and its derivative `df/dv`, for Jacobians.
+    ///
+    /// With `r = |v|/qdot_s`, `E = exp(-r^i)` and `S = sigma0*g = T_c + (T_s - T_c)*E`:
+    /// `f = sigma0*|v|/S` and, for v != 0,
+    /// `df/dv = sign(v)*(sigma0/S)*(1 + i*r^i*(T_s - T_c)*E/S)`
+    /// (from `dS/dv = -sign(v)*(T_s - T_c)*E*i*r^(i-1)/qdot_s`; written with `r^i` so that it
+    /// stays finite as v -> 0 for any i > 0).
+    ///
+    /// At v = 0, f = |v|/g(0) has a kink, with one-sided slopes `+-sigma0/T_s`. This returns
+    /// their mean, 0: the centre of the subdifferential, and what a central difference across
+    /// v = 0 gives. It is the choice a Newton or Rosenbrock linearisation of
+    /// `zdot = v - f(v)*z` needs at stick: the one-sided slopes of zdot in v are
+    /// `1 -+ sigma0*z/T_s`, and their mean, 1, is within `sigma0*|z|/T_s` (< 1 while the
+    /// bristles hold, |z| < T_s/sigma0) of the slope on either side, whichever way the shaft
+    /// leaves stick; it does not depend on the sign of a round-off velocity either.
+    #[inline]
+    pub fn f_with_slope(&self, v: f64) -> (f64, f64) {
+        let shape = self.stribeck_shape(v);
+        let decay = Self::decay(shape);
+        let drop = self.stiction - self.coulomb;
+        let stribeck = self.coulomb + drop * decay;
+        let inverse = 1.0 / stribeck;
+        let rate_per_speed = self.stiffness * inverse; // 1/g
+        let f = v.abs() * rate_per_speed;
+        let slope = if v == 0.0 {
+            0.0
         } else {
-            ratio.powf(self.stribeck_exponent)
+            v.signum() * rate_per_speed * (1.0 + self.stribeck_exponent * shape * drop * decay * inverse)
         };
-        (self.coulomb + (self.stiction - self.coulomb) * (-shape).exp()) / self.stiffness
+        (f, slope)
     }
 
     /// Eq. 3: `f(v) = |v|/g(v)`, the rate at which the bristles relax at speed.
     #[inline]
     pub fn f(&self, v: f64) -> f64 {
-        v.abs() / self.g(v)
+        v.abs() * self.stiffness / self.stribeck_torque(v) // one division instead of two
     }
 
     /// Eq. 7: `Phi(v) = sigma0 - sigma1*f(v)`; negative above about 0.023 rad/s

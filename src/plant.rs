@@ -1,8 +1,9 @@
 //! Ball-screw shaft dynamics with LuGre friction, eqs. 1-5 of the paper:
 //! `J*qddot + sigma2*qdot + T_f = u + T_load`, `zdot = qdot - |qdot|/g(qdot)*z`.
 
-use crate::integrator::OdeSystem;
+use crate::integrator::{OdeJacobian, OdeSystem};
 use crate::lugre::LuGreParams;
+use nalgebra::{Matrix3, Vector3};
 
 /// State of the shaft: position q (rad), velocity qdot (rad/s), bristle deflection z (rad).
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq, Default)]
@@ -43,6 +44,43 @@ impl BallScrew {
         [v, acceleration, zdot]
     }
 
+    /// Jacobian of [`derivative`](Self::derivative): with respect to the state [q, qdot, z]
+    /// (3x3) and with respect to the applied torque (3x1).
+    ///
+    /// From eqs. 1-2 with `zdot = qdot - f(qdot)*z`, `f = |qdot|/g(qdot)`:
+    /// `d zdot/d qdot = 1 - f'(qdot)*z`, `d zdot/dz = -f`,
+    /// `d qddot/d qdot = -(sigma2 + sigma1*d zdot/d qdot)/J`,
+    /// `d qddot/dz = -(sigma0 - sigma1*f)/J = -Phi(qdot)/J` (eq. 7), `d qddot/du = 1/J`;
+    /// q enters nothing, so the first column is zero. At qdot = 0, f' is the mean of its
+    /// one-sided values (see [`LuGreParams::f_with_slope`]). The torque enters additively, so
+    /// the state Jacobian does not depend on it.
+    pub fn jacobian(&self, x: &[f64; 3], applied_torque: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        let (_, jacobian) = self.derivative_with_jacobian(x, applied_torque);
+        (jacobian, Vector3::new(0.0, 1.0 / self.inertia, 0.0))
+    }
+
+    /// [`derivative`](Self::derivative) and the state Jacobian of [`jacobian`](Self::jacobian)
+    /// from one evaluation of the Stribeck curve.
+    #[inline]
+    pub fn derivative_with_jacobian(&self, x: &[f64; 3], applied_torque: f64) -> ([f64; 3], Matrix3<f64>) {
+        let [_, v, z] = *x;
+        let p = &self.friction;
+        let (f, slope) = p.f_with_slope(v);
+        let zdot = v - f * z; // eq. 2
+        let friction = p.stiffness * z + p.damping * zdot; // eq. 5
+        let acceleration = (applied_torque - p.viscous * v - friction) / self.inertia; // eq. 1
+        let inverse_inertia = 1.0 / self.inertia;
+        let dzdot_dv = 1.0 - slope * z;
+        let dzdot_dz = -f;
+        #[rustfmt::skip]
+        let jacobian = Matrix3::new(
+            0.0, 1.0, 0.0,
+            0.0, -(p.viscous + p.damping * dzdot_dv) * inverse_inertia, -(p.stiffness + p.damping * dzdot_dz) * inverse_inertia,
+            0.0, dzdot_dv, dzdot_dz,
+        );
+        ([v, acceleration, zdot], jacobian)
+    }
+
     /// Absolute error scale for [`Dopri5`](crate::integrator::Dopri5) on [q, qdot, z]; the error of
     /// component i is held below `tolerance*(scale[i] + |x_i|)`.
     ///
@@ -77,6 +115,18 @@ impl OdeSystem<3> for DrivenShaft<'_> {
     #[inline]
     fn derivative(&self, x: &[f64; 3]) -> [f64; 3] {
         self.plant.derivative(x, self.applied_torque)
+    }
+}
+
+impl OdeJacobian<3> for DrivenShaft<'_> {
+    #[inline]
+    fn jacobian(&self, x: &[f64; 3]) -> Matrix3<f64> {
+        self.plant.derivative_with_jacobian(x, self.applied_torque).1
+    }
+
+    #[inline]
+    fn derivative_with_jacobian(&self, x: &[f64; 3]) -> ([f64; 3], Matrix3<f64>) {
+        self.plant.derivative_with_jacobian(x, self.applied_torque)
     }
 }
 

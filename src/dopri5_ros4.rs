@@ -1,0 +1,359 @@
+//! Adaptive integrator that switches between DOPRI5 (explicit, order 5) where the system is not
+//! stiff and the L-stable Rosenbrock method ROS4 (order 4) where it is.
+//!
+//! Hairer & Wanner, *Solving ODEs II*, sec. IV.2 (stiffness detection and switching, as in
+//! dopri5.f) and IV.7 (ROS4). On the plant, stiffness comes from the bristle relaxation rate
+//! |qdot|/g(qdot) (the z diagonal of the Jacobian): ~64 1/s on the paper's trajectory, where
+//! DOPRI5 takes about one 4 ms step per call, and up to ~6e4 1/s in a runaway, where DOPRI5 would
+//! be held at |h*lambda| <~ 3.3 (~320 evaluations per 4 ms call) and ROS4 takes about one.
+//!
+//! The choice is made per sub-step, from quantities at hand, so that nothing beyond
+//! [`StepMemory`] needs saving (a restored run is bit-identical):
+//! - at the start of each call, and after each ROS4 step, from the Jacobian at the current state:
+//!   ROS4 if `max_i |J_ii| * h_next > 2.5` (the diagonal carries the bristle rate -|qdot|/g and the
+//!   stick-phase damping; h_next the step about to be tried), DOPRI5 otherwise;
+//! - after each DOPRI5 step, from Hairer's estimate |h*lambda| ~ h*|k7 - k6|/|x1 - y6| (free): ROS4
+//!   for the next sub-step if it exceeds 3.25 at the next step.
+//!
+//! Each call evaluates f and J together at its start (the plant shares one `exp` between them,
+//! so this costs about one evaluation); a DOPRI5 sub-step reuses its last stage (FSAL), a ROS4
+//! sub-step needs f and J at its start. The step-size controller is an I controller:
+//! `h_new = h*0.9*err^(-1/q)` with q = 5 after a DOPRI5 step and q = 4 after a ROS4 step
+//! (square roots only), the ratio clipped to [0.2, 5].
+
+use nalgebra::SMatrix;
+
+use crate::integrator::{dopri5_step, starting_step, IntegrationError, OdeJacobian, StepMemory, StepStats};
+use crate::rosenbrock::ros4_step;
+
+const SAFETY: f64 = 0.9;
+const MIN_FACTOR: f64 = 0.2;
+const MAX_FACTOR: f64 = 5.0;
+/// DOPRI5's controller hits MAX_FACTOR for errors below (SAFETY/MAX_FACTOR)^5: no powf there.
+const DOPRI5_SATURATION_ERROR: f64 = 1.889_568e-4;
+/// Smallest sub-step, relative to the call length `h`.
+const MIN_RELATIVE_STEP: f64 = 1e-14;
+/// ROS4 is used where `max|J_ii| * h` exceeds this.
+const STIFF_JACOBIAN_DIAGONAL: f64 = 2.5;
+/// DOPRI5 hands over to ROS4 where its own estimate of |h*lambda| exceeds this (dopri5.f).
+const STIFF_DOPRI5_ESTIMATE: f64 = 3.25;
+
+/// DOPRI5 / ROS4 switching integrator; see the module documentation.
+#[derive(Clone, Debug)]
+pub struct Dopri5Ros4<const N: usize> {
+    tolerance: f64,
+    scale: [f64; N],
+    suggested_step: Option<f64>,
+    /// Error norm of the last accepted step (part of [`StepMemory`]; the I controller does not
+    /// read it).
+    previous_error: f64,
+    /// Upper bound on attempted sub-steps in one [`advance`](Self::advance) call.
+    pub max_steps_per_call: u64,
+    stats: StepStats,
+    jacobian_evaluations: u64,
+    stiff_steps: u64,
+}
+
+enum Trial<const N: usize> {
+    /// Accepted or rejected by the caller on `error`.
+    Explicit { new_x: [f64; N], k7: [f64; N], error: f64, stiffness_squared: f64 },
+    Rosenbrock { new_x: [f64; N], error: f64 },
+    /// A stage was not finite or the matrix singular.
+    Failed,
+}
+
+impl<const N: usize> Dopri5Ros4<N> {
+    /// `tolerance`: local error tolerance; the error of component i is measured against
+    /// `tolerance*(scale[i] + |x_i|)` (max over the components, |x_i| the larger of the values at
+    /// the start and the end of the sub-step), as for [`Dopri5`](crate::integrator::Dopri5).
+    ///
+    /// Panics unless `tolerance` is finite and > 0 and every `scale[i]` is finite and > 0.
+    pub fn new(tolerance: f64, scale: [f64; N]) -> Self {
+        assert!(tolerance.is_finite() && tolerance > 0.0, "tolerance = {tolerance} must be finite and > 0");
+        if let Err(message) = check_scale(&scale) {
+            panic!("{message}");
+        }
+        Dopri5Ros4 {
+            tolerance,
+            scale,
+            suggested_step: None,
+            previous_error: 1e-4,
+            max_steps_per_call: 10_000_000,
+            stats: StepStats::default(),
+            jacobian_evaluations: 0,
+            stiff_steps: 0,
+        }
+    }
+
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
+    pub fn scale(&self) -> [f64; N] {
+        self.scale
+    }
+
+    /// Changes the error scale (e.g. after a friction parameter is retuned); refuses a scale
+    /// that is not finite and > 0 in every component, keeping the old one.
+    pub fn set_scale(&mut self, scale: [f64; N]) -> Result<(), String> {
+        check_scale(&scale)?;
+        self.scale = scale;
+        Ok(())
+    }
+
+    /// The step the next sub-step will try (None after [`reset`](Self::reset)).
+    pub fn suggested_step(&self) -> Option<f64> {
+        self.suggested_step
+    }
+
+    /// Cumulative counters since construction or [`reset_stats`](Self::reset_stats);
+    /// `evaluations` counts every evaluation of f, including those made with a Jacobian.
+    pub fn stats(&self) -> StepStats {
+        self.stats
+    }
+
+    /// Jacobian evaluations since construction or [`reset_stats`](Self::reset_stats) (not part
+    /// of [`StepMemory`]).
+    pub fn jacobian_evaluations(&self) -> u64 {
+        self.jacobian_evaluations
+    }
+
+    /// Sub-steps (accepted or rejected) taken with ROS4 since construction or
+    /// [`reset_stats`](Self::reset_stats) (not part of [`StepMemory`]).
+    pub fn stiff_steps(&self) -> u64 {
+        self.stiff_steps
+    }
+
+    pub fn reset_stats(&mut self) {
+        self.stats = StepStats::default();
+        self.jacobian_evaluations = 0;
+        self.stiff_steps = 0;
+    }
+
+    /// Forget the suggested step and the controller memory (new simulation). Keeps the stats.
+    pub fn reset(&mut self) {
+        self.suggested_step = None;
+        self.previous_error = 1e-4;
+    }
+
+    /// What carries over from one call to the next; with it restored, a continuation is
+    /// bit-identical to an uninterrupted run (FMU state save/restore).
+    pub fn memory(&self) -> StepMemory {
+        StepMemory { suggested_step: self.suggested_step, previous_error: self.previous_error, stats: self.stats }
+    }
+
+    /// Restores [`memory`](Self::memory); refuses values the step controller could not have made.
+    pub fn set_memory(&mut self, memory: StepMemory) -> Result<(), String> {
+        if let Some(h) = memory.suggested_step {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(format!("integrator suggested step {h} must be finite and > 0"));
+            }
+        }
+        if !(memory.previous_error.is_finite() && memory.previous_error > 0.0) {
+            return Err(format!("integrator error memory {} must be finite and > 0", memory.previous_error));
+        }
+        self.suggested_step = memory.suggested_step;
+        self.previous_error = memory.previous_error;
+        self.stats = memory.stats;
+        Ok(())
+    }
+
+    /// Advance x by exactly `h` (> 0) with adaptive sub-steps; the last one is clipped to land
+    /// on `h`. `h == 0` does nothing. On error x is left unchanged.
+    pub fn advance<S: OdeJacobian<N>>(&mut self, system: &S, x: &mut [f64; N], h: f64) -> Result<(), IntegrationError> {
+        if h.is_nan() || !all_finite(x) {
+            return Err(IntegrationError::NonFinite);
+        }
+        if h < 0.0 {
+            return Err(IntegrationError::StepSizeUnderflow);
+        }
+        if h == 0.0 {
+            return Ok(());
+        }
+        if h.is_infinite() {
+            return Err(IntegrationError::TooManySteps);
+        }
+
+        let mut state = *x;
+        // Fresh f (the inputs inside `system` may differ from the previous call) and J.
+        let (mut slope, mut jacobian) = self.evaluate_with_jacobian(system, &state)?;
+        let mut have_jacobian = true;
+        let mut proposed = match self.suggested_step {
+            Some(step) => step,
+            None => starting_step(system, &state, &slope, h, self.tolerance, &self.scale, &mut self.stats)?,
+        };
+        let mut stiff = stiffness_of(&jacobian) * proposed.min(h) > STIFF_JACOBIAN_DIAGONAL;
+
+        let min_step = MIN_RELATIVE_STEP * h;
+        let mut elapsed = 0.0;
+        let mut attempts: u64 = 0;
+        let mut rejected_since_accept = false;
+        let mut last_failure_nonfinite = false;
+        loop {
+            let remaining = h - elapsed;
+            // Stretch by up to 1% to reach the end; split the rest in two rather than leaving a
+            // sliver.
+            let (step, is_last) = if proposed * 1.01 >= remaining {
+                (remaining, true)
+            } else if proposed * 2.0 > remaining {
+                (0.5 * remaining, false)
+            } else {
+                (proposed, false)
+            };
+            if step < min_step {
+                return Err(if last_failure_nonfinite {
+                    IntegrationError::NonFinite
+                } else {
+                    IntegrationError::StepSizeUnderflow
+                });
+            }
+            attempts += 1;
+            if attempts > self.max_steps_per_call {
+                return Err(IntegrationError::TooManySteps);
+            }
+
+            if stiff && !have_jacobian {
+                (slope, jacobian) = self.evaluate_with_jacobian(system, &state)?;
+                have_jacobian = true;
+            }
+            let trial = if stiff {
+                self.stiff_steps += 1;
+                match ros4_step(system, &state, &slope, &jacobian, step, self.tolerance, &self.scale, &mut self.stats) {
+                    Some(s) => Trial::Rosenbrock { new_x: s.new_x, error: s.error },
+                    None => Trial::Failed,
+                }
+            } else {
+                match dopri5_step(system, &state, &slope, step, self.tolerance, &self.scale, &mut self.stats) {
+                    Some(s) => Trial::Explicit {
+                        new_x: s.new_x,
+                        k7: s.k7,
+                        error: s.error,
+                        stiffness_squared: s.stiffness_squared,
+                    },
+                    None => Trial::Failed,
+                }
+            };
+            let (error, explicit) = match &trial {
+                Trial::Explicit { error, .. } => (*error, true),
+                Trial::Rosenbrock { error, .. } => (*error, false),
+                Trial::Failed => (f64::INFINITY, !stiff),
+            };
+
+            if error <= 1.0 {
+                self.stats.accepted_steps += 1;
+                let mut factor = step_factor(error, explicit).min(MAX_FACTOR);
+                if rejected_since_accept {
+                    factor = factor.min(1.0);
+                }
+                self.previous_error = error.max(1e-4);
+                let mut next = step * factor;
+                if step < proposed {
+                    // The step was shortened to meet `h`: its error says little about the step
+                    // the controller had proposed.
+                    next = next.max(proposed);
+                }
+                proposed = next;
+                rejected_since_accept = false;
+                last_failure_nonfinite = false;
+                match trial {
+                    Trial::Explicit { new_x, k7, stiffness_squared, .. } => {
+                        state = new_x;
+                        slope = k7;
+                        have_jacobian = false;
+                        let ratio = next / step;
+                        stiff = stiffness_squared * ratio * ratio > STIFF_DOPRI5_ESTIMATE * STIFF_DOPRI5_ESTIMATE;
+                    }
+                    Trial::Rosenbrock { new_x, .. } => state = new_x,
+                    Trial::Failed => unreachable!("a failed trial has an infinite error"),
+                }
+                if is_last {
+                    break;
+                }
+                elapsed += step;
+                if !explicit {
+                    (slope, jacobian) = self.evaluate_with_jacobian(system, &state)?;
+                    have_jacobian = true;
+                    stiff = stiffness_of(&jacobian) * proposed.min(h - elapsed) > STIFF_JACOBIAN_DIAGONAL;
+                }
+            } else {
+                self.stats.rejected_steps += 1;
+                let factor = match trial {
+                    Trial::Failed => {
+                        last_failure_nonfinite = true;
+                        MIN_FACTOR
+                    }
+                    Trial::Explicit { stiffness_squared, .. } => {
+                        last_failure_nonfinite = false;
+                        // Rejected because the step is beyond DOPRI5's stability: go implicit.
+                        if stiffness_squared > STIFF_DOPRI5_ESTIMATE * STIFF_DOPRI5_ESTIMATE {
+                            stiff = true;
+                        }
+                        step_factor(error, true).min(1.0)
+                    }
+                    Trial::Rosenbrock { .. } => {
+                        last_failure_nonfinite = false;
+                        step_factor(error, false).min(1.0)
+                    }
+                };
+                proposed = step * factor;
+                rejected_since_accept = true;
+            }
+        }
+
+        self.suggested_step = Some(proposed);
+        *x = state;
+        Ok(())
+    }
+
+    fn evaluate_with_jacobian<S: OdeJacobian<N>>(
+        &mut self,
+        system: &S,
+        x: &[f64; N],
+    ) -> Result<([f64; N], SMatrix<f64, N, N>), IntegrationError> {
+        self.stats.evaluations += 1;
+        self.jacobian_evaluations += 1;
+        let (dx, jacobian) = system.derivative_with_jacobian(x);
+        if all_finite(&dx) && jacobian.iter().all(|v| v.is_finite()) {
+            Ok((dx, jacobian))
+        } else {
+            Err(IntegrationError::NonFinite)
+        }
+    }
+}
+
+/// `SAFETY*err^(-1/q)`, at least MIN_FACTOR (the caller applies the upper bound): q = 5 after
+/// DOPRI5 (powf only where the factor is not saturated anyway), q = 4 after ROS4 (two roots).
+#[inline]
+fn step_factor(error: f64, explicit: bool) -> f64 {
+    let factor = if explicit {
+        if error <= DOPRI5_SATURATION_ERROR {
+            MAX_FACTOR
+        } else {
+            SAFETY * error.powf(-0.2)
+        }
+    } else {
+        SAFETY / error.max(1e-300).sqrt().sqrt()
+    };
+    factor.max(MIN_FACTOR)
+}
+
+/// Stiffness indicator: the largest |J_ii| (the plant's bristle rate |qdot|/g sits on the z
+/// diagonal). A system whose fast modes are off the diagonal is seen as non-stiff and integrated
+/// by DOPRI5, whose own estimate then hands it to ROS4 where DOPRI5 is stability-limited.
+#[inline]
+fn stiffness_of<const N: usize>(jacobian: &SMatrix<f64, N, N>) -> f64 {
+    (0..N).map(|i| jacobian[(i, i)].abs()).fold(0.0, f64::max)
+}
+
+fn check_scale<const N: usize>(scale: &[f64; N]) -> Result<(), String> {
+    for (i, s) in scale.iter().enumerate() {
+        if !(s.is_finite() && *s > 0.0) {
+            return Err(format!("scale[{i}] = {s} must be finite and > 0"));
+        }
+    }
+    Ok(())
+}
+
+fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
+    x.iter().all(|v| v.is_finite())
+}
