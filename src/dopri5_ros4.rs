@@ -241,17 +241,8 @@ impl<const N: usize> Dopri5Ros4<N> {
 
             if error <= 1.0 {
                 self.stats.accepted_steps += 1;
-                let mut factor = step_factor(error, explicit).min(MAX_FACTOR);
-                if rejected_since_accept {
-                    factor = factor.min(1.0);
-                }
                 self.previous_error = error.max(1e-4);
-                let mut next = step * factor;
-                if step < proposed {
-                    // The step was shortened to meet `h`: its error says little about the step
-                    // the controller had proposed.
-                    next = next.max(proposed);
-                }
+                let next = next_step(step, proposed, error, explicit, rejected_since_accept);
                 proposed = next;
                 rejected_since_accept = false;
                 last_failure_nonfinite = false;
@@ -319,6 +310,32 @@ impl<const N: usize> Dopri5Ros4<N> {
             Err(IntegrationError::NonFinite)
         }
     }
+}
+
+/// The step to propose after an accepted `step` of scaled error `error`: `step*factor` with
+/// `factor = SAFETY*err^(-1/q)` in [MIN_FACTOR, MAX_FACTOR] (at most 1 right after a rejection).
+/// A step shortened to land on the call's end (`step < proposed`) says little about the proposed
+/// one, so the proposal is kept unless the factor raises it; whether it does is decided with
+/// multiplications (`factor > proposed/step` iff `err < (SAFETY*step/proposed)^q`), so the root is
+/// only taken when it matters (the result is the same as always taking it).
+#[inline]
+fn next_step(step: f64, proposed: f64, error: f64, explicit: bool, rejected_since_accept: bool) -> f64 {
+    if step < proposed {
+        if rejected_since_accept {
+            return proposed;
+        }
+        let t = SAFETY * step / proposed;
+        let t2 = t * t;
+        let threshold = if explicit { t2 * t2 * t } else { t2 * t2 };
+        if error >= threshold {
+            return proposed;
+        }
+    }
+    let mut factor = step_factor(error, explicit).min(MAX_FACTOR);
+    if rejected_since_accept {
+        factor = factor.min(1.0);
+    }
+    (step * factor).max(if step < proposed { proposed } else { 0.0 })
 }
 
 /// `SAFETY*err^(-1/q)`, at least MIN_FACTOR (the caller applies the upper bound): q = 5 after

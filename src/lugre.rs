@@ -82,7 +82,9 @@ impl LuGreParams {
     /// without `powf` (several times the cost of a multiply; `powf(r, 1)` is `r` exactly).
     #[inline]
     fn stribeck_shape(&self, v: f64) -> f64 {
-        let ratio = v.abs() / self.stribeck_velocity;
+        // A multiply by 1/qdot_s (computed off the critical path, it does not depend on v)
+        // rather than a divide: the evaluations of an integrator step are a dependent chain.
+        let ratio = v.abs() * (1.0 / self.stribeck_velocity);
         if self.stribeck_exponent == 2.0 {
             ratio * ratio
         } else if self.stribeck_exponent == 1.0 {
@@ -140,13 +142,12 @@ impl LuGreParams {
         let decay = Self::decay(shape);
         let drop = self.stiction - self.coulomb;
         let stribeck = self.coulomb + drop * decay;
-        let inverse = 1.0 / stribeck;
-        let rate_per_speed = self.stiffness * inverse; // 1/g
-        let f = v.abs() * rate_per_speed;
+        let f = v.abs() * self.stiffness / stribeck; // as in f(), bit for bit
         let slope = if v == 0.0 {
             0.0
         } else {
-            v.signum() * rate_per_speed * (1.0 + self.stribeck_exponent * shape * drop * decay * inverse)
+            let rate_per_speed = self.stiffness / stribeck; // 1/g
+            v.signum() * rate_per_speed * (1.0 + self.stribeck_exponent * shape * drop * decay / stribeck)
         };
         (f, slope)
     }

@@ -40,7 +40,8 @@ impl BallScrew {
         let p = &self.friction;
         let zdot = p.bristle_rate(v, z);
         let friction = p.stiffness * z + p.damping * zdot; // eq. 5
-        let acceleration = (applied_torque - p.viscous * v - friction) / self.inertia; // eq. 1
+        // Multiply by 1/J (independent of the state, so off the critical path) rather than divide.
+        let acceleration = (applied_torque - p.viscous * v - friction) * (1.0 / self.inertia); // eq. 1
         [v, acceleration, zdot]
     }
 
@@ -68,8 +69,8 @@ impl BallScrew {
         let (f, slope) = p.f_with_slope(v);
         let zdot = v - f * z; // eq. 2
         let friction = p.stiffness * z + p.damping * zdot; // eq. 5
-        let acceleration = (applied_torque - p.viscous * v - friction) / self.inertia; // eq. 1
         let inverse_inertia = 1.0 / self.inertia;
+        let acceleration = (applied_torque - p.viscous * v - friction) * inverse_inertia; // eq. 1, as in derivative()
         let dzdot_dv = 1.0 - slope * z;
         let dzdot_dz = -f;
         #[rustfmt::skip]
@@ -175,5 +176,89 @@ mod tests {
         let state = ShaftState { position: 0.1, velocity: 0.03, bristle_deflection: 1e-3 };
         assert_eq!(ShaftState::from_array(state.to_array()), state);
         assert!((BallScrew::PAPER.friction_torque(&state) - 0.1108347553570124).abs() < 1e-15);
+    }
+
+    /// Central differences of `derivative` in each state component and in the torque.
+    fn finite_difference_jacobian(plant: &BallScrew, x: &[f64; 3], u: f64) -> ([[f64; 3]; 3], [f64; 3]) {
+        let mut jacobian = [[0.0; 3]; 3];
+        for j in 0..3 {
+            // A step well inside the smooth side of the |v| kink when v != 0.
+            let delta = if j == 1 && x[1] != 0.0 { 1e-4 * x[1].abs() } else { 1e-6 * (1e-3 + x[j].abs()) };
+            let (mut plus, mut minus) = (*x, *x);
+            plus[j] += delta;
+            minus[j] -= delta;
+            let (fp, fm) = (plant.derivative(&plus, u), plant.derivative(&minus, u));
+            for i in 0..3 {
+                jacobian[i][j] = (fp[i] - fm[i]) / (2.0 * delta);
+            }
+        }
+        let delta = 1e-6;
+        let (fp, fm) = (plant.derivative(x, u + delta), plant.derivative(x, u - delta));
+        let input = [0, 1, 2].map(|i| (fp[i] - fm[i]) / (2.0 * delta));
+        (jacobian, input)
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences_at_stick_slip_and_reversal() {
+        let sets = [
+            ("paper", LuGreParams::PAPER),
+            ("case 2", LuGreParams::PAPER.doubled()),
+            ("exponent 1", LuGreParams { stribeck_exponent: 1.0, ..LuGreParams::PAPER }),
+            ("exponent 0.5", LuGreParams { stribeck_exponent: 0.5, ..LuGreParams::PAPER }),
+            ("exponent 2.7", LuGreParams { stribeck_exponent: 2.7, ..LuGreParams::PAPER }),
+        ];
+        let g0 = LuGreParams::PAPER.stiction / LuGreParams::PAPER.stiffness;
+        let states = [
+            ("stick, v = 0", [0.1, 0.0, 0.5 * g0]),
+            ("stick, v = 1e-6", [0.1, 1e-6, 0.5 * g0]),
+            ("slip, v = 0.05", [0.3, 0.05, 0.9 * g0]),
+            ("slip, v = 0.5", [0.3, 0.5, 0.8 * g0]),
+            ("slip, v = 5", [3.0, 5.0, 0.8 * g0]),
+            ("reversal, v = -1e-3, z > 0", [0.2, -1e-3, 0.7 * g0]),
+            ("reversal, v = -0.02, z > 0", [0.2, -0.02, 0.7 * g0]),
+        ];
+        for (set_name, friction) in sets {
+            let plant = BallScrew { friction, ..BallScrew::PAPER };
+            for (state_name, x) in states {
+                let u = 0.07;
+                let (analytic, input) = plant.jacobian(&x, u);
+                let (numeric, numeric_input) = finite_difference_jacobian(&plant, &x, u);
+                // Relative to the size of the row, so that entries that cancel to ~0 are judged
+                // against the scale of the terms they come from.
+                for i in 0..3 {
+                    let row_size = (0..3).map(|j| numeric[i][j].abs()).fold(1e-12, f64::max);
+                    for j in 0..3 {
+                        let gap = (analytic[(i, j)] - numeric[i][j]).abs();
+                        assert!(
+                            gap <= 1e-6 * row_size,
+                            "{set_name}, {state_name}: d f{i}/d x{j} = {} vs central difference {} (row size {row_size:e})",
+                            analytic[(i, j)],
+                            numeric[i][j]
+                        );
+                    }
+                    assert!((input[i] - numeric_input[i]).abs() <= 1e-9 * (1.0 + numeric_input[i].abs()));
+                }
+                assert_eq!(analytic.column(0).iter().copied().collect::<Vec<_>>(), vec![0.0; 3]);
+                assert_eq!(input, Vector3::new(0.0, 1.0 / plant.inertia, 0.0));
+                // derivative_with_jacobian gives the same derivative, bit for bit.
+                assert_eq!(plant.derivative_with_jacobian(&x, u).0, plant.derivative(&x, u));
+            }
+        }
+    }
+
+    #[test]
+    fn jacobian_at_rest_uses_the_mean_of_the_one_sided_slopes() {
+        // d zdot/d qdot at v = 0 is 1 (the slopes from either side are 1 -+ sigma0*z/T_s).
+        let plant = BallScrew::PAPER;
+        let z = 1e-3;
+        let (jacobian, _) = plant.jacobian(&[0.0, 0.0, z], 0.0);
+        assert_eq!(jacobian[(2, 1)], 1.0);
+        assert_eq!(jacobian[(2, 2)], 0.0); // -f(0)
+        let side = 1e-9;
+        let right = plant.jacobian(&[0.0, side, z], 0.0).0[(2, 1)];
+        let left = plant.jacobian(&[0.0, -side, z], 0.0).0[(2, 1)];
+        let kink = 86.4 * z / 0.11;
+        assert!((right - (1.0 - kink)).abs() < 1e-6 && (left - (1.0 + kink)).abs() < 1e-6, "{left} {right}");
+        assert!((0.5 * (left + right) - 1.0).abs() < 1e-6);
     }
 }

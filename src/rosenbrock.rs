@@ -10,8 +10,10 @@
 //!
 //! Coefficients: the L-stable set "LSTAB" of Table IV.7.2 (E. Hairer's ros4.f, subroutine
 //! LSTAB): order 4 with an embedded order-3 estimate, 4 stages, 3 evaluations of f (stage 4 reuses
-//! the f of stage 3), gamma = 0.57282. L-stability means the stiff bristle relaxation (rate
-//! |qdot|/g up to ~6e4 1/s in a runaway) is damped at any step, so the step is set by accuracy.
+//! the f of stage 3), gamma = 0.57282. The method is L-stable for the exact gamma; with gamma
+//! rounded as printed its stability function tends to R(inf) = -1.52e-5 instead of 0, still a
+//! damping by 6.6e4 per step. So the stiff bristle relaxation (rate |qdot|/g up to ~6e4 1/s in a
+//! runaway) is damped at any step, and the step is set by accuracy.
 //!
 //! The matrix `I/(h*gamma) - J` is inverted once per step with nalgebra's closed-form inverse on
 //! the stack (N <= 4; measured 35 ns with four products for N = 3, against 113 ns for nalgebra's
@@ -95,4 +97,99 @@ pub fn ros4_step<const N: usize, S: OdeSystem<N>>(
 
 fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
     x.iter().all(|v| v.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrator::OdeJacobian;
+
+    /// x' = A*x.
+    struct Linear2([[f64; 2]; 2]);
+    impl OdeSystem<2> for Linear2 {
+        fn derivative(&self, x: &[f64; 2]) -> [f64; 2] {
+            let a = &self.0;
+            [a[0][0] * x[0] + a[0][1] * x[1], a[1][0] * x[0] + a[1][1] * x[1]]
+        }
+    }
+    impl OdeJacobian<2> for Linear2 {
+        fn jacobian(&self, _x: &[f64; 2]) -> SMatrix<f64, 2, 2> {
+            let a = &self.0;
+            SMatrix::<f64, 2, 2>::new(a[0][0], a[0][1], a[1][0], a[1][1])
+        }
+    }
+
+    /// x' = -x^2 (nonlinear, so the order conditions beyond the linear ones are exercised).
+    struct Quadratic;
+    impl OdeSystem<1> for Quadratic {
+        fn derivative(&self, x: &[f64; 1]) -> [f64; 1] {
+            [-x[0] * x[0]]
+        }
+    }
+    impl OdeJacobian<1> for Quadratic {
+        fn jacobian(&self, x: &[f64; 1]) -> SMatrix<f64, 1, 1> {
+            SMatrix::<f64, 1, 1>::new(-2.0 * x[0])
+        }
+    }
+
+    fn run_fixed<const N: usize, S: OdeJacobian<N>>(system: &S, x0: [f64; N], h: f64, steps: usize) -> [f64; N] {
+        let mut x = x0;
+        let mut stats = StepStats::default();
+        for _ in 0..steps {
+            let (f, j) = system.derivative_with_jacobian(&x);
+            x = ros4_step(system, &x, &f, &j, h, 1.0, &[1.0; N], &mut stats).unwrap().new_x;
+        }
+        assert_eq!(stats.evaluations, 2 * steps as u64, "two evaluations besides f(x0) per step");
+        x
+    }
+
+    #[test]
+    fn fourth_order_convergence_on_a_nonlinear_problem() {
+        // x(t) = 1/(1 + t) from x(0) = 1; global error at t = 1 must fall like h^4.
+        let error = |steps: usize| (run_fixed(&Quadratic, [1.0], 1.0 / steps as f64, steps)[0] - 0.5).abs();
+        let ratio = error(20) / error(40);
+        assert!((13.0..19.0).contains(&ratio), "ratio {ratio}");
+        // And the oscillator, a linear system with complex eigenvalues.
+        let oscillator = Linear2([[0.0, 1.0], [-1.0, 0.0]]);
+        let error = |steps: usize| {
+            let x = run_fixed(&oscillator, [1.0, 0.0], 1.0 / steps as f64, steps);
+            (x[0] - 1f64.cos()).abs().max((x[1] + 1f64.sin()).abs())
+        };
+        let ratio = error(20) / error(40);
+        assert!((13.0..19.0).contains(&ratio), "ratio {ratio}");
+    }
+
+    #[test]
+    fn l_stable_a_huge_step_on_a_stiff_decay_damps_it() {
+        // x' = -1e8*x with h = 1: h*lambda = -1e8, where the stability function is at its limit
+        // R(inf) = -1.52e-5 (0 for the exact gamma; Hairer's coefficients round it to 0.57282).
+        // An explicit method would blow up by ~1e40.
+        let stiff = Linear2([[-1e8, 0.0], [0.0, -1.0]]);
+        let x = run_fixed(&stiff, [1.0, 1.0], 1.0, 1);
+        assert!(x[0].abs() < 2e-5, "{x:?}");
+        let x = run_fixed(&stiff, [1.0, 1.0], 0.25, 4);
+        assert!(x[0].abs() < 1e-18, "{x:?}");
+        assert!((x[1] - (-1f64).exp()).abs() < 0.05, "{x:?}"); // the slow mode at order 4 with h = 1
+    }
+
+    #[test]
+    fn error_estimate_vanishes_on_a_constant_slope_and_flags_a_large_step() {
+        struct Clock;
+        impl OdeSystem<1> for Clock {
+            fn derivative(&self, _x: &[f64; 1]) -> [f64; 1] {
+                [1.0]
+            }
+        }
+        impl OdeJacobian<1> for Clock {
+            fn jacobian(&self, _x: &[f64; 1]) -> SMatrix<f64, 1, 1> {
+                SMatrix::<f64, 1, 1>::zeros()
+            }
+        }
+        let mut stats = StepStats::default();
+        let step = ros4_step(&Clock, &[0.0], &[1.0], &SMatrix::zeros(), 0.3, 1e-10, &[1.0], &mut stats).unwrap();
+        assert!((step.new_x[0] - 0.3).abs() < 1e-15 && step.error < 1e-3, "{} {}", step.new_x[0], step.error);
+        let (f, j) = Quadratic.derivative_with_jacobian(&[1.0]);
+        let big = ros4_step(&Quadratic, &[1.0], &f, &j, 1.0, 1e-10, &[1.0], &mut stats).unwrap();
+        assert!(big.error > 1.0, "{}", big.error);
+    }
 }

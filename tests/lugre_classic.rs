@@ -2,13 +2,17 @@
 //! 1995 (PAPER_NOTES, "Classic LuGre checks"), with their parameter set: a 1 kg mass,
 //! sigma0 = 1e5 N/m, sigma1 = sqrt(1e5) N.s/m, sigma2 = 0.4 N.s/m, F_c = 1 N, F_s = 1.5 N,
 //! v_s = 1 mm/s. Each behaviour is compared with an analytic formula, or with the independent
-//! RK4 reference of `common`, never with the integrator itself.
+//! RK4 reference of `common`, never with the integrator itself. Every check runs with both
+//! integrators, `Dopri5` and `Dopri5Ros4`.
 
 mod common;
 
-use frictionfmu::integrator::{Dopri5, OdeSystem};
+use common::{forced_plant_jacobian, Integrator};
+use frictionfmu::dopri5_ros4::Dopri5Ros4;
+use frictionfmu::integrator::{Dopri5, OdeJacobian, OdeSystem};
 use frictionfmu::lugre::LuGreParams;
 use frictionfmu::plant::BallScrew;
+use nalgebra::SMatrix;
 
 const F_C: f64 = 1.0;
 const F_S: f64 = 1.5;
@@ -55,8 +59,19 @@ impl OdeSystem<1> for BristlesAtVelocity<'_> {
     }
 }
 
+impl OdeJacobian<1> for BristlesAtVelocity<'_> {
+    fn jacobian(&self, _z: &[f64; 1]) -> SMatrix<f64, 1, 1> {
+        SMatrix::<f64, 1, 1>::new(-self.friction.f(self.velocity))
+    }
+}
+
 #[test]
 fn steady_state_friction_at_constant_velocity() {
+    steady_state_friction_at_constant_velocity_with::<Dopri5<1>>();
+    steady_state_friction_at_constant_velocity_with::<Dopri5Ros4<1>>();
+}
+
+fn steady_state_friction_at_constant_velocity_with<I: Integrator<1>>() {
     let plant = canudas_de_wit();
     let p = &plant.friction;
     let magnitudes = [1e-5, 1e-4, 3e-4, 1e-3, 2e-3, 5e-3, 1e-2, 0.1, 1.0];
@@ -65,14 +80,13 @@ fn steady_state_friction_at_constant_velocity() {
             friction: p,
             velocity,
         };
-        let mut solver = Dopri5::new(1e-10, [F_S / SIGMA0]);
+        let mut solver = I::make(1e-10, [F_S / SIGMA0]);
         let mut z = [0.0];
         // The bristles relax at the rate |v|/g >= |v|*sigma0/F_s: 40 time constants.
         let duration = 40.0 * F_S / SIGMA0 / velocity.abs();
         let calls = 100;
         for _ in 0..calls {
-            solver
-                .advance(&system, &mut z, duration / calls as f64)
+            solver.step(&system, &mut z, duration / calls as f64)
                 .unwrap();
         }
         let friction = p.friction_torque(velocity, z[0]) + p.viscous * velocity;
@@ -100,8 +114,22 @@ impl<F: Fn(f64) -> f64> OdeSystem<4> for ForcedMass<F> {
     }
 }
 
+impl<F: Fn(f64) -> f64> OdeJacobian<4> for ForcedMass<F> {
+    fn jacobian(&self, x: &[f64; 4]) -> SMatrix<f64, 4, 4> {
+        // dF/dt by a central difference (the forces here are ramps, held or not).
+        let dt = 1e-7;
+        let rate = ((self.force)(x[3] + dt) - (self.force)(x[3] - dt)) / (2.0 * dt);
+        forced_plant_jacobian(&self.plant, x, (self.force)(x[3]), [0.0, 0.0, 0.0, rate])
+    }
+}
+
 #[test]
 fn pre_sliding_is_bounded_without_drift_and_near_quasi_static() {
+    pre_sliding_is_bounded_without_drift_and_near_quasi_static_with::<Dopri5<4>>();
+    pre_sliding_is_bounded_without_drift_and_near_quasi_static_with::<Dopri5Ros4<4>>();
+}
+
+fn pre_sliding_is_bounded_without_drift_and_near_quasi_static_with<I: Integrator<4>>() {
     // Force ramped over 10 s to F < F_s, then held for 20 s. Quasi-static displacement (v << v_s,
     // so g = F_s/sigma0 and dz/dx = 1 - sigma0*z/F_s, with sigma0*z = F at rest):
     // x = -(F_s/sigma0)*ln(1 - F/F_s).
@@ -114,12 +142,12 @@ fn pre_sliding_is_bounded_without_drift_and_near_quasi_static() {
         // Displacements are microns: a 1 nm position scale instead of the plant's 1 m, and a
         // tight tolerance so that the drift check measures the model, not the integrator.
         let [_, v_scale, z_scale, t_scale] = scale4(&system.plant);
-        let mut solver = Dopri5::new(1e-12, [1e-9, v_scale, z_scale, t_scale]);
+        let mut solver = I::make(1e-12, [1e-9, v_scale, z_scale, t_scale]);
         let mut x = [0.0; 4];
         let mut max_speed: f64 = 0.0;
-        let mut position_at = |x: &mut [f64; 4], until: f64, solver: &mut Dopri5<4>| {
+        let mut position_at = |x: &mut [f64; 4], until: f64, solver: &mut I| {
             while x[3] < until - 1e-9 {
-                solver.advance(&system, x, 0.01).unwrap();
+                solver.step(&system, x, 0.01).unwrap();
                 max_speed = max_speed.max(x[1].abs());
             }
             x[0]
@@ -129,8 +157,9 @@ fn pre_sliding_is_bounded_without_drift_and_near_quasi_static() {
         let quasi_static = -(F_S / SIGMA0) * (1.0 - held_force / F_S).ln();
         let relative_gap = (at_end - quasi_static).abs() / quasi_static;
         println!(
-            "pre-sliding F = {held_force}: x = {at_end:.6e} m, quasi-static {quasi_static:.6e} m \
+            "{}: pre-sliding F = {held_force}: x = {at_end:.6e} m, quasi-static {quasi_static:.6e} m \
              (relative gap {relative_gap:.1e}), drift over 18 s {:.1e} m, max |v| {max_speed:.1e} m/s",
+            I::NAME,
             at_end - after_settling
         );
         // Sticking: velocities stay far below v_s (microns per second).
@@ -157,6 +186,11 @@ fn pre_sliding_is_bounded_without_drift_and_near_quasi_static() {
 
 #[test]
 fn break_away_force_falls_as_the_force_rate_rises() {
+    break_away_force_falls_as_the_force_rate_rises_with::<Dopri5<4>>();
+    break_away_force_falls_as_the_force_rate_rises_with::<Dopri5Ros4<4>>();
+}
+
+fn break_away_force_falls_as_the_force_rate_rises_with<I: Integrator<4>>() {
     // F = r*t. Break-away force measured as the peak of the LuGre friction sigma0*z + sigma1*zdot
     // (viscous part excluded). Canudas de Wit et al. (1995) report that the break-away force falls
     // as the rate of force increase rises (PAPER_NOTES agrees). Simulated: it falls monotonically
@@ -171,17 +205,17 @@ fn break_away_force_falls_as_the_force_rate_rises() {
             plant,
             force: move |t: f64| rate * t,
         };
-        let mut solver = Dopri5::new(1e-10, scale4(&plant));
+        let mut solver = I::make(1e-10, scale4(&plant));
         let mut x = [0.0; 4];
         let mut peak: f64 = 0.0;
         let call = 1e-4;
         // Stop well into gross sliding, where the friction has fallen to ~F_c.
         while x[1] < 50.0 * V_S {
-            solver.advance(&system, &mut x, call).unwrap();
+            solver.step(&system, &mut x, call).unwrap();
             peak = peak.max(plant.friction.friction_torque(x[1], x[2]));
             assert!(x[3] < 3.0 * F_S / rate, "no break-away at rate {rate}");
         }
-        println!("break-away at rate {rate} N/s: peak friction {peak:.5} N");
+        println!("{}: break-away at rate {rate} N/s: peak friction {peak:.5} N", I::NAME);
         peaks.push(peak);
     }
     assert!(
@@ -198,11 +232,11 @@ fn break_away_force_falls_as_the_force_rate_rises() {
         plant,
         force: move |t: f64| rate * t,
     };
-    let mut solver = Dopri5::new(1e-10, scale4(&plant));
+    let mut solver = I::make(1e-10, scale4(&plant));
     let (mut x, mut reference) = ([0.0; 4], [0.0; 4]);
     let mut max_friction_gap: f64 = 0.0;
     for _ in 0..700 {
-        solver.advance(&system, &mut x, 1e-3).unwrap(); // 0.7 s: through break-away at ~0.45 s
+        solver.step(&system, &mut x, 1e-3).unwrap(); // 0.7 s: through break-away at ~0.45 s
         common::rk4_advance(&system, &mut reference, 1e-3, 1000);
         let gap = plant.friction.friction_torque(x[1], x[2])
             - plant.friction.friction_torque(reference[1], reference[2]);
@@ -233,12 +267,23 @@ impl OdeSystem<4> for SpringPulledMass {
     }
 }
 
+impl OdeJacobian<4> for SpringPulledMass {
+    fn jacobian(&self, x: &[f64; 4]) -> SMatrix<f64, 4, 4> {
+        forced_plant_jacobian(&self.plant, x, SPRING * (x[3] - x[0]), [-SPRING, 0.0, 0.0, SPRING])
+    }
+}
+
 #[test]
 fn stick_slip_is_periodic_with_stick_phases() {
+    stick_slip_is_periodic_with_stick_phases_with::<Dopri5<4>>();
+    stick_slip_is_periodic_with_stick_phases_with::<Dopri5Ros4<4>>();
+}
+
+fn stick_slip_is_periodic_with_stick_phases_with<I: Integrator<4>>() {
     let system = SpringPulledMass {
         plant: canudas_de_wit(),
     };
-    let mut solver = Dopri5::new(1e-10, scale4(&system.plant));
+    let mut solver = I::make(1e-10, scale4(&system.plant));
     let mut x = [0.0; 4];
     let call = 1e-3;
     let mut time = 0.0;
@@ -248,7 +293,7 @@ fn stick_slip_is_periodic_with_stick_phases() {
     let threshold = 0.05;
     while time < 40.0 {
         let before = x;
-        solver.advance(&system, &mut x, call).unwrap();
+        solver.step(&system, &mut x, call).unwrap();
         time += call;
         if x[1].abs() < 1e-4 {
             stick_time += call;
@@ -261,7 +306,7 @@ fn stick_slip_is_periodic_with_stick_phases() {
         }
     }
     let periods: Vec<f64> = slip_starts.windows(2).map(|w| w[1] - w[0]).collect();
-    println!("stick-slip: slips start at {slip_starts:.4?}; periods {periods:.5?}; stick time per cycle {stick_time_per_cycle:.3?}");
+    println!("{}: stick-slip: slips start at {slip_starts:.4?}; periods {periods:.5?}; stick time per cycle {stick_time_per_cycle:.3?}", I::NAME);
     assert!(periods.len() >= 3, "{slip_starts:?}");
     // The first cycle starts from rest with a relaxed spring; compare the later ones.
     let settled = &periods[1..];
@@ -278,15 +323,15 @@ fn stick_slip_is_periodic_with_stick_phases() {
     }
 
     // Cross-check the first two cycles (15 s) against the 1 µs RK4 reference.
-    let mut solver = Dopri5::new(1e-10, scale4(&system.plant));
+    let mut solver = I::make(1e-10, scale4(&system.plant));
     let (mut x, mut reference) = ([0.0; 4], [0.0; 4]);
     let (mut max_gap, mut max_position): (f64, f64) = (0.0, 0.0);
     for _ in 0..1500 {
-        solver.advance(&system, &mut x, 0.01).unwrap();
+        solver.step(&system, &mut x, 0.01).unwrap();
         common::rk4_advance(&system, &mut reference, 0.01, 10_000);
         max_gap = max_gap.max((x[0] - reference[0]).abs());
         max_position = max_position.max(reference[0].abs());
     }
-    println!("stick-slip vs RK4 over 15 s: max|x - x_ref| = {max_gap:.2e} m of max|x| = {max_position:.3} m");
+    println!("{}: stick-slip vs RK4 over 15 s: max|x - x_ref| = {max_gap:.2e} m of max|x| = {max_position:.3} m", I::NAME);
     assert!(max_gap < 1e-6 * max_position, "{max_gap:e}");
 }

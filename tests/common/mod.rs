@@ -34,3 +34,56 @@ pub fn rk4_advance<const N: usize, S: OdeSystem<N>>(
         rk4_step(system, x, dt);
     }
 }
+
+use frictionfmu::dopri5_ros4::Dopri5Ros4;
+use frictionfmu::integrator::{Dopri5, IntegrationError, OdeJacobian, StepStats};
+use frictionfmu::plant::BallScrew;
+use nalgebra::SMatrix;
+
+/// The integrators under test, behind one interface so that each check runs with both.
+pub trait Integrator<const N: usize> {
+    const NAME: &'static str;
+    fn make(tolerance: f64, scale: [f64; N]) -> Self;
+    fn step<S: OdeJacobian<N>>(&mut self, system: &S, x: &mut [f64; N], h: f64) -> Result<(), IntegrationError>;
+    fn work(&self) -> StepStats;
+}
+
+impl<const N: usize> Integrator<N> for Dopri5<N> {
+    const NAME: &'static str = "Dopri5";
+    fn make(tolerance: f64, scale: [f64; N]) -> Self {
+        Dopri5::new(tolerance, scale)
+    }
+    fn step<S: OdeJacobian<N>>(&mut self, system: &S, x: &mut [f64; N], h: f64) -> Result<(), IntegrationError> {
+        self.advance(system, x, h)
+    }
+    fn work(&self) -> StepStats {
+        self.stats()
+    }
+}
+
+impl<const N: usize> Integrator<N> for Dopri5Ros4<N> {
+    const NAME: &'static str = "Dopri5Ros4";
+    fn make(tolerance: f64, scale: [f64; N]) -> Self {
+        Dopri5Ros4::new(tolerance, scale)
+    }
+    fn step<S: OdeJacobian<N>>(&mut self, system: &S, x: &mut [f64; N], h: f64) -> Result<(), IntegrationError> {
+        self.advance(system, x, h)
+    }
+    fn work(&self) -> StepStats {
+        self.stats()
+    }
+}
+
+/// Jacobian of [x, v, z, w]' = [plant.derivative([x, v, z], F), w'] where the applied force F
+/// depends on the state with gradient `force_gradient` and w' does not depend on the state.
+pub fn forced_plant_jacobian(plant: &BallScrew, x: &[f64; 4], force: f64, force_gradient: [f64; 4]) -> SMatrix<f64, 4, 4> {
+    let (block, input) = plant.jacobian(&[x[0], x[1], x[2]], force);
+    let mut jacobian = SMatrix::<f64, 4, 4>::zeros();
+    for i in 0..3 {
+        for j in 0..4 {
+            let plant_part = if j < 3 { block[(i, j)] } else { 0.0 };
+            jacobian[(i, j)] = plant_part + input[i] * force_gradient[j];
+        }
+    }
+    jacobian
+}
