@@ -1,12 +1,15 @@
-//! Accuracy of `Dopri5` on the ball-screw plant against an independent reference: classic RK4
-//! at a fixed 1 µs step with the same zero-order-hold input (the torque is held over each call).
+//! Accuracy of the integrators (`Dopri5` and `Dopri5Ros4`, every check with both) on the
+//! ball-screw plant against an independent reference: classic RK4 at a fixed 1 µs step with the
+//! same zero-order-hold input (the torque is held over each call).
 //! Run with `--nocapture` to see the measured errors and step statistics.
 
 mod common;
 
-use common::rk4_advance;
-use frictionfmu::integrator::{Dopri5, OdeSystem, StepStats};
+use common::{forced_plant_jacobian, rk4_advance, Integrator};
+use frictionfmu::dopri5_ros4::Dopri5Ros4;
+use frictionfmu::integrator::{Dopri5, OdeJacobian, OdeSystem, StepStats};
 use frictionfmu::plant::{BallScrew, DrivenShaft};
+use nalgebra::SMatrix;
 use std::f64::consts::PI;
 
 const TOLERANCE: f64 = 1e-10;
@@ -30,21 +33,20 @@ impl Comparison {
 
 /// Runs the plant in `CALLS` calls of 4 ms with the torque `law(t, sampled state)` held over each
 /// call, then replays the same torque sequence through the RK4 reference.
-fn compare(
+fn compare<I: Integrator<3>>(
     plant: &BallScrew,
     law: impl Fn(f64, &[f64; 3]) -> f64,
     calls: usize,
     reference_substeps: usize,
 ) -> Comparison {
-    let mut solver = Dopri5::new(TOLERANCE, plant.state_scale());
+    let mut solver = I::make(TOLERANCE, plant.state_scale());
     let mut x = [0.0; 3];
     let mut torques = Vec::with_capacity(calls);
     let mut trajectory = Vec::with_capacity(calls);
     for n in 0..calls {
         let u = law(n as f64 * CALL, &x);
         torques.push(u);
-        solver
-            .advance(
+        solver.step(
                 &DrivenShaft {
                     plant,
                     applied_torque: u,
@@ -61,7 +63,7 @@ fn compare(
         max_position_error: 0.0,
         max_abs_position: 0.0,
         max_abs_velocity: 0.0,
-        stats: solver.stats(),
+        stats: solver.work(),
     };
     for (u, x) in torques.iter().zip(&trajectory) {
         rk4_advance(
@@ -82,11 +84,12 @@ fn compare(
     comparison
 }
 
-fn report(name: &str, c: &Comparison) {
+fn report<I: Integrator<3>>(name: &str, c: &Comparison) {
     let calls = CALLS as f64;
     println!(
-        "{name}: max|q - q_ref| = {:.2e} rad (relative {:.2e}), max|q| = {:.3}, max|qdot| = {:.3}; \
+        "{}, {name}: max|q - q_ref| = {:.2e} rad (relative {:.2e}), max|q| = {:.3}, max|qdot| = {:.3}; \
          accepted {}, rejected {}, evaluations {} ({:.1} per 4 ms call)",
+        I::NAME,
         c.max_position_error,
         c.relative_position_error(),
         c.max_abs_position,
@@ -133,7 +136,7 @@ fn tracking_controller(t: f64, x: &[f64; 3]) -> f64 {
     u.clamp(-3.0, 3.0)
 }
 
-fn paper_profiles(plant: &BallScrew, torque_factor: f64, case: &str) {
+fn paper_profiles<I: Integrator<3>>(plant: &BallScrew, torque_factor: f64, case: &str) {
     type Profile = fn(f64) -> f64;
     let profiles: [(&str, Profile); 3] = [
         ("sine 0.15", sine),
@@ -141,13 +144,13 @@ fn paper_profiles(plant: &BallScrew, torque_factor: f64, case: &str) {
         ("triangle 0.2", triangle),
     ];
     for (name, profile) in profiles {
-        let c = compare(
+        let c = compare::<I>(
             plant,
             |t, _| torque_factor * profile(t),
             CALLS,
             REFERENCE_SUBSTEPS,
         );
-        report(&format!("{case}, {name} x{torque_factor}"), &c);
+        report::<I>(&format!("{case}, {name} x{torque_factor}"), &c);
         assert!(c.max_abs_velocity > 0.05, "{name}: the profile must slip");
         assert!(
             c.max_position_error <= 1e-8,
@@ -159,7 +162,8 @@ fn paper_profiles(plant: &BallScrew, torque_factor: f64, case: &str) {
 
 #[test]
 fn paper_case1_open_loop_profiles_within_1e_8_rad() {
-    paper_profiles(&BallScrew::PAPER, 1.0, "case 1");
+    paper_profiles::<Dopri5<3>>(&BallScrew::PAPER, 1.0, "case 1");
+    paper_profiles::<Dopri5Ros4<3>>(&BallScrew::PAPER, 1.0, "case 1");
 }
 
 #[test]
@@ -168,18 +172,24 @@ fn paper_case2_open_loop_profiles_within_1e_8_rad() {
         friction: BallScrew::PAPER.friction.doubled(),
         ..BallScrew::PAPER
     };
-    paper_profiles(&plant, 2.0, "case 2");
+    paper_profiles::<Dopri5<3>>(&plant, 2.0, "case 2");
+    paper_profiles::<Dopri5Ros4<3>>(&plant, 2.0, "case 2");
 }
 
 #[test]
 fn paper_closed_loop_like_tracking_within_1e_8_rad() {
-    let c = compare(
+    tracking_with::<Dopri5<3>>();
+    tracking_with::<Dopri5Ros4<3>>();
+}
+
+fn tracking_with<I: Integrator<3>>() {
+    let c = compare::<I>(
         &BallScrew::PAPER,
         tracking_controller,
         CALLS,
         REFERENCE_SUBSTEPS,
     );
-    report("case 1, sampled PD tracking the paper reference", &c);
+    report::<I>("case 1, sampled PD tracking the paper reference", &c);
     assert!(c.max_position_error <= 1e-8, "{:.3e}", c.max_position_error);
     // Cheap in smooth conditions: well under a dozen evaluations per call on average.
     assert!(
@@ -192,14 +202,24 @@ fn paper_closed_loop_like_tracking_within_1e_8_rad() {
 #[test]
 fn paper_runaway_at_3_nm_is_finite_and_accurate() {
     // u = u_max held for 20 s: the shaft reaches ~57 rad/s, where |qdot|/g ~ 5.6e4 1/s.
-    let c = compare(&BallScrew::PAPER, |_, _| 3.0, CALLS, REFERENCE_SUBSTEPS);
-    report("case 1, runaway u = 3", &c);
+    let old = runaway_with::<Dopri5<3>>();
+    let new = runaway_with::<Dopri5Ros4<3>>();
+    // DOPRI5 is held at its stability bound (~320 evaluations per call); the switch to the
+    // L-stable ROS4 takes about one step per call.
+    assert!(old.stats.evaluations > 200 * CALLS as u64, "{:?}", old.stats);
+    assert!(new.stats.evaluations <= 30 * CALLS as u64, "{:?}", new.stats);
+}
+
+fn runaway_with<I: Integrator<3>>() -> Comparison {
+    let c = compare::<I>(&BallScrew::PAPER, |_, _| 3.0, CALLS, REFERENCE_SUBSTEPS);
+    report::<I>("case 1, runaway u = 3", &c);
     assert!(c.max_abs_velocity > 50.0);
     assert!(
         c.relative_position_error() <= 1e-8,
         "{:.3e}",
         c.relative_position_error()
     );
+    c
 }
 
 /// The RK4 reference itself: halving its step must change q by far less than the 1e-8 target.
@@ -242,6 +262,13 @@ impl OdeSystem<4> for CanudasMass {
     }
 }
 
+impl OdeJacobian<4> for CanudasMass {
+    fn jacobian(&self, x: &[f64; 4]) -> SMatrix<f64, 4, 4> {
+        let force = 1.7 * (PI * x[3]).sin();
+        forced_plant_jacobian(&self.plant, x, force, [0.0, 0.0, 0.0, 1.7 * PI * (PI * x[3]).cos()])
+    }
+}
+
 pub fn canudas_de_wit() -> BallScrew {
     use frictionfmu::lugre::LuGreParams;
     BallScrew {
@@ -260,6 +287,11 @@ pub fn canudas_de_wit() -> BallScrew {
 
 #[test]
 fn canudas_de_wit_set_is_stable_and_accurate_at_every_call_size() {
+    canudas_with::<Dopri5<4>>();
+    canudas_with::<Dopri5Ros4<4>>();
+}
+
+fn canudas_with<I: Integrator<4>>() {
     let system = CanudasMass {
         plant: canudas_de_wit(),
     };
@@ -279,21 +311,22 @@ fn canudas_de_wit_set_is_stable_and_accurate_at_every_call_size() {
     let scale = [q_scale, v_scale, z_scale, 1.0];
     for call in [1e-4, 1e-3, 4e-3, 2e-2, 5e-2] {
         let calls_per_sample = (sample / call).round() as usize;
-        let mut solver = Dopri5::new(TOLERANCE, scale);
+        let mut solver = I::make(TOLERANCE, scale);
         let mut x = [0.0; 4];
         let mut max_error: f64 = 0.0;
         for reference_x in &reference {
             for _ in 0..calls_per_sample {
-                solver.advance(&system, &mut x, call).unwrap();
+                solver.step(&system, &mut x, call).unwrap();
             }
             max_error = max_error.max((x[0] - reference_x[0]).abs());
         }
-        let stats = solver.stats();
+        let stats = solver.work();
         let relative = max_error / max_abs_position;
         println!(
-            "Canudas de Wit set, call {call:e} s: max|q - q_ref|/max|q| = {relative:.2e} \
+            "{}: Canudas de Wit set, call {call:e} s: max|q - q_ref|/max|q| = {relative:.2e} \
              (max|q| = {max_abs_position:.3} m, max|v| = {max_abs_velocity:.3} m/s); \
              accepted {}, rejected {}, evaluations {}",
+            I::NAME,
             stats.accepted_steps, stats.rejected_steps, stats.evaluations
         );
         assert!(relative < 1e-6, "call {call}: {relative:e}");
@@ -304,6 +337,11 @@ fn canudas_de_wit_set_is_stable_and_accurate_at_every_call_size() {
 /// the stiff z equation, not by accuracy, so even a loose tolerance must stay stable and close.
 #[test]
 fn paper_runaway_stays_stable_at_loose_tolerances() {
+    loose_runaway_with::<Dopri5<3>>();
+    loose_runaway_with::<Dopri5Ros4<3>>();
+}
+
+fn loose_runaway_with<I: Integrator<3>>() {
     let plant = BallScrew::PAPER;
     let shaft = DrivenShaft { plant: &plant, applied_torque: 3.0 };
     let mut reference = [0.0; 3];
@@ -311,18 +349,19 @@ fn paper_runaway_stays_stable_at_loose_tolerances() {
         rk4_advance(&shaft, &mut reference, CALL, 400); // 10 us
     }
     for tolerance in [1e-3, 1e-6] {
-        let mut solver = Dopri5::new(tolerance, plant.state_scale());
+        let mut solver = I::make(tolerance, plant.state_scale());
         let mut x = [0.0; 3];
         for _ in 0..CALLS {
-            solver.advance(&shaft, &mut x, CALL).unwrap();
+            solver.step(&shaft, &mut x, CALL).unwrap();
         }
         let relative = |i: usize| ((x[i] - reference[i]) / reference[i]).abs();
         println!(
-            "runaway at tolerance {tolerance:e}: relative errors q {:.1e}, qdot {:.1e}, z {:.1e}; {:?}",
+            "{}: runaway at tolerance {tolerance:e}: relative errors q {:.1e}, qdot {:.1e}, z {:.1e}; {:?}",
+            I::NAME,
             relative(0),
             relative(1),
             relative(2),
-            solver.stats()
+            solver.work()
         );
         assert!(relative(0) < 1e-3 * tolerance && relative(1) < 1e-2 * tolerance);
         assert!(relative(2) < 0.1 * tolerance);
