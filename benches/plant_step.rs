@@ -1,5 +1,6 @@
-//! Cost of one 4 ms LuGreBallScrew doStep through the exported FMI 2.0 functions,
-//! and the number of heap allocations it makes (counted by a wrapping allocator).
+//! Cost of one 4 ms LuGreBallScrew doStep through the exported FMI 2.0 functions, on a
+//! paper-like torque profile and on the runaway, and the number of heap allocations it makes
+//! (counted by a wrapping allocator). `benches/plant_integrators.rs` times the integrators alone.
 //! Run: `cargo bench --bench plant_step`. Prints figures; asserts nothing about time.
 
 mod common;
@@ -19,6 +20,13 @@ use fmi2_exports::*;
 static GLOBAL: common::Counting = common::Counting;
 
 fn main() {
+    // The bench's paper-like profile (0.15 N.m sine: stick, slip, reversals) and the runaway
+    // (u = 3 N.m held from rest; the bristle equation is stiff above ~1 rad/s).
+    bench("0.15 N.m sine at 0.1 Hz", |t| 0.15 * (std::f64::consts::TAU * 0.1 * t).sin());
+    bench("runaway, u = 3 N.m held", |_| 3.0);
+}
+
+fn bench(profile: &str, torque: fn(f64) -> f64) {
     let name = CString::new("bench").unwrap();
     let guid = CString::new(LuGreBallScrew::GUID).unwrap();
     let callbacks = Fmi2CallbackFunctions::silent();
@@ -40,8 +48,7 @@ fn main() {
             let start = Instant::now();
             for k in 0..steps {
                 let t = k as f64 * h;
-                // A torque profile through stick, slip and reversals (0.15 N.m peak).
-                let u = [0.15 * (std::f64::consts::TAU * 0.1 * t).sin()];
+                let u = [torque(t)];
                 fmi2SetReal(c, u_vr.as_ptr(), 1, u.as_ptr());
                 assert_eq!(fmi2DoStep(c, t, h, 1), Fmi2Status::Ok);
                 fmi2GetReal(c, out_vr.as_ptr(), 2, out.as_mut_ptr());
@@ -54,7 +61,7 @@ fn main() {
         }
     }
     common::report(
-        "plant_step: one 4 ms doStep (with setReal u and getReal q, qdot), default tolerance 1e-10",
+        &format!("plant_step, {profile}: one 4 ms doStep (with setReal u and getReal q, qdot), default tolerance 1e-10"),
         per_step,
         steps,
         allocations_per_step,
