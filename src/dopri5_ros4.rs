@@ -374,3 +374,136 @@ fn check_scale<const N: usize>(scale: &[f64; N]) -> Result<(), String> {
 fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
     x.iter().all(|v| v.is_finite())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrator::OdeSystem;
+
+    /// x' = A*(x - x_eq).
+    struct Linear2 {
+        a: [[f64; 2]; 2],
+        equilibrium: [f64; 2],
+    }
+    impl OdeSystem<2> for Linear2 {
+        fn derivative(&self, x: &[f64; 2]) -> [f64; 2] {
+            let d = [x[0] - self.equilibrium[0], x[1] - self.equilibrium[1]];
+            [self.a[0][0] * d[0] + self.a[0][1] * d[1], self.a[1][0] * d[0] + self.a[1][1] * d[1]]
+        }
+    }
+    impl OdeJacobian<2> for Linear2 {
+        fn jacobian(&self, _x: &[f64; 2]) -> SMatrix<f64, 2, 2> {
+            SMatrix::<f64, 2, 2>::new(self.a[0][0], self.a[0][1], self.a[1][0], self.a[1][1])
+        }
+    }
+
+    const OSCILLATOR: Linear2 = Linear2 { a: [[0.0, 1.0], [-1.0, 0.0]], equilibrium: [0.0, 0.0] };
+
+    #[test]
+    fn a_non_stiff_system_is_integrated_by_dopri5_alone() {
+        let mut solver = Dopri5Ros4::new(1e-10, [1.0, 1.0]);
+        let mut x = [1.0, 0.0];
+        for n in 1..=1000 {
+            solver.advance(&OSCILLATOR, &mut x, 0.01).unwrap();
+            let t = n as f64 * 0.01;
+            assert!((x[0] - t.cos()).abs() < 1e-8 && (x[1] + t.sin()).abs() < 1e-8, "t = {t}: {x:?}");
+        }
+        assert_eq!(solver.stiff_steps(), 0);
+        assert_eq!(solver.jacobian_evaluations(), 1000); // one with the fresh f of each call
+    }
+
+    #[test]
+    fn a_stiff_system_is_handed_to_ros4_and_takes_few_steps() {
+        // x' = -1e5*(x - 1), y' = -y: DOPRI5 would need ~1.5e4 steps per 0.05 s call.
+        let system = Linear2 { a: [[-1e5, 0.0], [0.0, -1.0]], equilibrium: [1.0, 0.0] };
+        let mut solver = Dopri5Ros4::new(1e-10, [1.0, 1.0]);
+        let mut x = [0.0, 1.0];
+        for _ in 0..20 {
+            solver.advance(&system, &mut x, 0.05).unwrap();
+        }
+        assert!((x[0] - 1.0).abs() < 1e-10, "{x:?}");
+        assert!((x[1] - (-1.0f64).exp()).abs() < 1e-9, "{x:?}");
+        let stats = solver.stats();
+        assert!(solver.stiff_steps() > 0);
+        assert!(stats.evaluations < 2000, "{stats:?}");
+    }
+
+    #[test]
+    fn lands_exactly_on_the_call_length_and_refuses_bad_input_unchanged() {
+        struct Clock;
+        impl OdeSystem<1> for Clock {
+            fn derivative(&self, _x: &[f64; 1]) -> [f64; 1] {
+                [1.0]
+            }
+        }
+        impl OdeJacobian<1> for Clock {
+            fn jacobian(&self, _x: &[f64; 1]) -> SMatrix<f64, 1, 1> {
+                SMatrix::zeros()
+            }
+        }
+        let mut solver = Dopri5Ros4::new(1e-10, [1.0]);
+        let mut y = [0.0];
+        for _ in 0..1000 {
+            solver.advance(&Clock, &mut y, 0.004).unwrap();
+        }
+        assert!((y[0] - 4.0).abs() <= 1e-12, "{y:?}");
+        let mut bad = [f64::NAN];
+        assert_eq!(solver.advance(&Clock, &mut bad, 1.0), Err(IntegrationError::NonFinite));
+        let mut x = [1.0];
+        assert_eq!(solver.advance(&Clock, &mut x, -1.0), Err(IntegrationError::StepSizeUnderflow));
+        assert_eq!(x, [1.0]);
+
+        struct Blowup;
+        impl OdeSystem<1> for Blowup {
+            fn derivative(&self, x: &[f64; 1]) -> [f64; 1] {
+                [x[0] * x[0]] // 1/(1 - t): infinite at t = 1
+            }
+        }
+        impl OdeJacobian<1> for Blowup {
+            fn jacobian(&self, x: &[f64; 1]) -> SMatrix<f64, 1, 1> {
+                SMatrix::<f64, 1, 1>::new(2.0 * x[0])
+            }
+        }
+        let result = solver.advance(&Blowup, &mut x, 2.0);
+        assert!(
+            matches!(result, Err(IntegrationError::StepSizeUnderflow | IntegrationError::NonFinite | IntegrationError::TooManySteps)),
+            "{result:?}"
+        );
+        assert_eq!(x, [1.0]);
+    }
+
+    #[test]
+    fn a_restored_memory_continues_bit_identically() {
+        let system = Linear2 { a: [[-3e4, 100.0], [0.0, -0.5]], equilibrium: [0.2, 0.0] };
+        let mut solver = Dopri5Ros4::new(1e-10, [1.0, 1.0]);
+        let mut x = [0.0, 1.0];
+        for _ in 0..10 {
+            solver.advance(&system, &mut x, 0.004).unwrap();
+        }
+        let (saved_memory, saved_x) = (solver.memory(), x);
+        let mut straight = x;
+        for _ in 0..10 {
+            solver.advance(&system, &mut straight, 0.004).unwrap();
+        }
+        let mut restored = Dopri5Ros4::new(1e-10, [1.0, 1.0]);
+        restored.set_memory(saved_memory).unwrap();
+        let mut again = saved_x;
+        for _ in 0..10 {
+            restored.advance(&system, &mut again, 0.004).unwrap();
+        }
+        assert_eq!(again, straight);
+        assert_eq!(restored.stats(), solver.stats());
+        let bad = StepMemory { suggested_step: Some(f64::NAN), ..saved_memory };
+        assert!(restored.set_memory(bad).is_err());
+    }
+
+    #[test]
+    fn set_scale_refuses_a_bad_scale_and_keeps_the_old_one() {
+        let mut solver = Dopri5Ros4::new(1e-10, [1.0, 2.0]);
+        assert!(solver.set_scale([1.0, 0.0]).unwrap_err().contains("scale[1]"));
+        assert!(solver.set_scale([f64::INFINITY, 1.0]).is_err());
+        assert_eq!(solver.scale(), [1.0, 2.0]);
+        solver.set_scale([0.5, 0.25]).unwrap();
+        assert_eq!(solver.scale(), [0.5, 0.25]);
+    }
+}

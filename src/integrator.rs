@@ -9,7 +9,9 @@
 //! of the paper's set and ~1e5 1/s for the Canudas de Wit set. There the step is bounded by the
 //! stability region (|h*lambda| <~ 3.3) rather than by accuracy, and the controller settles at that
 //! bound with ~2 % rejections: ~320 evaluations per 4 ms call at 57 rad/s, at any tolerance. No
-//! stiffness switching is done (tests/plant_accuracy.rs checks stability and accuracy there).
+//! stiffness switching is done here (tests/plant_accuracy.rs checks stability and accuracy
+//! there); [`Dopri5Ros4`](crate::dopri5_ros4::Dopri5Ros4) switches to an L-stable Rosenbrock method
+//! where the system is stiff, with the same DOPRI5 step ([`dopri5_step`]) elsewhere.
 //!
 //! The system may change between [`Dopri5::advance`] calls (a co-simulation master sets the
 //! inputs), so each call evaluates its first derivative afresh; only the suggested step carries over.

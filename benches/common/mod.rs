@@ -1,4 +1,5 @@
 //! Shared by the benchmarks: an allocation-counting allocator and a report.
+#![allow(dead_code)] // each bench uses part of it
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
