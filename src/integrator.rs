@@ -11,7 +11,7 @@
 //! bound with ~2 % rejections: ~320 evaluations per 4 ms call at 57 rad/s, at any tolerance. No
 //! stiffness switching is done here (tests/plant_accuracy.rs checks stability and accuracy
 //! there); [`Dopri5Ros4`](crate::dopri5_ros4::Dopri5Ros4) switches to an L-stable Rosenbrock method
-//! where the system is stiff, with the same DOPRI5 step ([`dopri5_step`]) elsewhere.
+//! where the system is stiff, with the same DOPRI5 step elsewhere.
 //!
 //! The system may change between [`Dopri5::advance`] calls (a co-simulation master sets the
 //! inputs), so each call evaluates its first derivative afresh; only the suggested step carries over.
@@ -22,7 +22,7 @@ pub trait OdeSystem<const N: usize> {
 }
 
 /// An [`OdeSystem`] that also gives its Jacobian `df/dx`, for linearly implicit methods
-/// ([`Rosenbrock`](crate::rosenbrock::Rosenbrock)).
+/// ([`ros4_step`](crate::rosenbrock::ros4_step), [`Dopri5Ros4`](crate::dopri5_ros4::Dopri5Ros4)).
 pub trait OdeJacobian<const N: usize>: OdeSystem<N> {
     fn jacobian(&self, x: &[f64; N]) -> nalgebra::SMatrix<f64, N, N>;
 
