@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="LuGreBallScrew" guid="{cb0882c9-a649-0534-c84f-e93e33bbda81}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="LuGreBallScrew" guid="{3c6f45b9-d21d-5c13-6cbd-360333f53130}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="LuGreBallScrew" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -109,7 +109,7 @@
       <Integer start="0"/>
     </ScalarVariable>
     <!-- index 20 -->
-    <ScalarVariable name="integrator_tolerance" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Local error tolerance of the adaptive Dormand-Prince 5(4) integrator, relative to the state scale (0 &lt; tol &lt;= 1e-3); not in the contract v1">
+    <ScalarVariable name="integrator_tolerance" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Local error tolerance of the adaptive integrator (Dormand-Prince 5(4), switching to the L-stable Rosenbrock ROS4 where the bristles are stiff), relative to the state scale (0 &lt; tol &lt;= 1e-3); not in the contract v1">
       <Real unit="1" start="1e-10"/>
     </ScalarVariable>
   </ModelVariables>

@@ -4,7 +4,8 @@ mod variables;
 
 pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 
-use crate::integrator::{Dopri5, IntegrationError, StepMemory};
+use crate::dopri5_ros4::Dopri5Ros4;
+use crate::integrator::{IntegrationError, StepMemory};
 use crate::lugre::LuGreParams;
 use crate::model::{Model, StepError, Warn};
 use crate::plant::{BallScrew, DrivenShaft, ShaftState};
@@ -12,7 +13,8 @@ use crate::plant::{BallScrew, DrivenShaft, ShaftState};
 pub struct LuGreBallScrew {
     plant: BallScrew,
     state: ShaftState,
-    integrator: Dopri5<3>,
+    /// DOPRI5 where the bristles are not stiff, L-stable ROS4 where they are (switched per sub-step).
+    integrator: Dopri5Ros4<3>,
     /// Counts per revolution of the encoder; 0 = ideal sensor.
     encoder_counts: i32,
 }
@@ -85,7 +87,7 @@ impl Model for LuGreBallScrew {
                 state.position, state.velocity, state.bristle_deflection
             )
         })?;
-        Ok(LuGreBallScrew { integrator: Dopri5::new(tolerance, plant.state_scale()), plant, state, encoder_counts })
+        Ok(LuGreBallScrew { integrator: Dopri5Ros4::new(tolerance, plant.state_scale()), plant, state, encoder_counts })
     }
 
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
@@ -134,10 +136,8 @@ impl Model for LuGreBallScrew {
         let plant = BallScrew { friction, ..self.plant };
         check_dynamics(&plant, &self.state)
             .map_err(|what| format!("these friction parameters give a non-finite {what} at the current state"))?;
-        let mut integrator = Dopri5::new(self.integrator.tolerance(), plant.state_scale());
-        integrator.set_memory(self.integrator.memory())?;
+        self.integrator.set_scale(plant.state_scale())?;
         self.plant = plant;
-        self.integrator = integrator;
         Ok(())
     }
 

@@ -44,7 +44,7 @@ crate::declare_variables! {
     encoder_counts: Integer, Parameter, Fixed => .start(0.0)
         .description("Encoder counts per revolution, 0 = ideal sensor (>= 0)");
     integrator_tolerance: Real, Parameter, Fixed => .unit("1").start(1e-10)
-        .description("Local error tolerance of the adaptive Dormand-Prince 5(4) integrator, relative to the state scale (0 < tol <= 1e-3); not in the contract v1");
+        .description("Local error tolerance of the adaptive integrator (Dormand-Prince 5(4), switching to the L-stable Rosenbrock ROS4 where the bristles are stiff), relative to the state scale (0 < tol <= 1e-3); not in the contract v1");
 }
 
 pub const INFO: ModelInfo = ModelInfo {
