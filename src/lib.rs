@@ -17,4 +17,6 @@ pub mod control;
 pub mod model;
 pub mod models;
 
+pub mod instance;
+
 pub mod fmi2;

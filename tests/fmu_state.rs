@@ -192,9 +192,9 @@ fn damaged_foreign_and_future_blobs_are_refused() {
 
     // A future format version with a valid checksum.
     let mut future = good.clone();
-    future[8..12].copy_from_slice(&(frictionfmu::fmi2::fmu_state::FORMAT_VERSION + 1).to_le_bytes());
+    future[8..12].copy_from_slice(&(frictionfmu::instance::snapshot::FORMAT_VERSION + 1).to_le_bytes());
     let n = future.len() - 8;
-    let checksum = frictionfmu::fmi2::fmu_state::fnv1a64(&future[..n]);
+    let checksum = frictionfmu::instance::snapshot::fnv1a64(&future[..n]);
     future[n..].copy_from_slice(&checksum.to_le_bytes());
     assert!(refused(&plant, &future));
 

@@ -51,11 +51,11 @@ macro_rules! export_fmi2 {
             }
             #[no_mangle]
             pub extern "C" fn fmi2GetBoolean(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *mut Fmi2Boolean) -> Fmi2Status {
-                f::get_boolean::<M>(c, nvr)
+                f::no_variables_of_type::<M>(c, "fmi2GetBoolean", state::GET, nvr)
             }
             #[no_mangle]
             pub extern "C" fn fmi2GetString(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *mut Fmi2String) -> Fmi2Status {
-                f::get_string::<M>(c, nvr)
+                f::no_variables_of_type::<M>(c, "fmi2GetString", state::GET, nvr)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const f64) -> Fmi2Status {
@@ -67,11 +67,11 @@ macro_rules! export_fmi2 {
             }
             #[no_mangle]
             pub extern "C" fn fmi2SetBoolean(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *const Fmi2Boolean) -> Fmi2Status {
-                f::set_boolean::<M>(c, nvr)
+                f::no_variables_of_type::<M>(c, "fmi2SetBoolean", state::SET, nvr)
             }
             #[no_mangle]
             pub extern "C" fn fmi2SetString(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *const Fmi2String) -> Fmi2Status {
-                f::set_string::<M>(c, nvr)
+                f::no_variables_of_type::<M>(c, "fmi2SetString", state::SET, nvr)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {

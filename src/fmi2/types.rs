@@ -2,6 +2,8 @@
 
 use std::ffi::{c_char, c_int, c_void};
 
+use crate::instance::status::Status;
+
 pub type Fmi2Component = *mut c_void;
 pub type Fmi2ComponentEnvironment = *mut c_void;
 pub type Fmi2FmuState = *mut c_void;
@@ -40,6 +42,17 @@ impl Fmi2Status {
     }
 }
 
+impl From<Status> for Fmi2Status {
+    fn from(status: Status) -> Self {
+        match status {
+            Status::Ok => Fmi2Status::Ok,
+            Status::Warning => Fmi2Status::Warning,
+            Status::Discard => Fmi2Status::Discard,
+            Status::Error => Fmi2Status::Error,
+        }
+    }
+}
+
 /// fmi2Type: 0 = ModelExchange, 1 = CoSimulation.
 pub const FMI2_COSIMULATION: c_int = 1;
 
@@ -51,16 +64,9 @@ pub const FMI2_TERMINATED: c_int = 3;
 
 /// The logger is variadic in C; we always pass the format "%s" and the message,
 /// so a '%' in a message is never read as a format code.
-pub type Fmi2CallbackLogger = Option<
-    unsafe extern "C" fn(
-        Fmi2ComponentEnvironment,
-        Fmi2String,
-        Fmi2Status,
-        Fmi2String,
-        Fmi2String,
-        ...
-    ),
->;
+pub type Fmi2LoggerFunction =
+    unsafe extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, Fmi2Status, Fmi2String, Fmi2String, ...);
+pub type Fmi2CallbackLogger = Option<Fmi2LoggerFunction>;
 pub type Fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>;
 pub type Fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(*mut c_void)>;
 pub type Fmi2StepFinished = Option<unsafe extern "C" fn(Fmi2ComponentEnvironment, Fmi2Status)>;

@@ -1,28 +1,30 @@
-//! FMU state: snapshots of an instance (fmi2GetFMUstate / fmi2SetFMUstate) and their
-//! serialized form. The serialized form is versioned and self-checking:
+//! FMU state: snapshots of an instance (fmi2GetFMUstate / fmi3GetFMUState and their Set
+//! counterparts) and their serialized form, the same for both FMI versions. The serialized form
+//! is versioned and self-checking:
 //!
 //! | bytes | content |
 //! |---|---|
 //! | 8 | magic `b"FRFMUST\0"` |
 //! | 4 | format version, little endian (this build writes and reads [`FORMAT_VERSION`]) |
 //! | 2 + n | model identifier (length, UTF-8) |
-//! | 2 + n | GUID of the model description (length, UTF-8) |
+//! | 2 + n | GUID (FMI 2.0) or instantiationToken (FMI 3.0) of the description (length, UTF-8) |
 //! | 8 | body length |
 //! | body | the [`Snapshot`], serde + postcard |
 //! | 8 | FNV-1a 64 checksum of everything before it |
 
 use serde::{Deserialize, Serialize};
 
-use super::state::State;
+use super::phase::Phase;
 use crate::model::Model;
 
 const MAGIC: &[u8; 8] = b"FRFMUST\0";
-pub const FORMAT_VERSION: u32 = 2;
+/// 3: the version-neutral phase (with FMI 3.0 Event Mode) replaces the FMI 2.0 state.
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Everything that determines an instance's future.
 #[derive(Clone, Serialize, Deserialize)]
 pub struct Snapshot<S> {
-    pub fmi_state: State,
+    pub phase: Phase,
     pub values: Vec<f64>,
     pub start_time: f64,
     pub stop_time: Option<f64>,
@@ -32,19 +34,21 @@ pub struct Snapshot<S> {
     pub model: Option<S>,
 }
 
-/// What an `fmi2FMUstate` points to.
+/// What an `fmi2FMUstate` / `fmi3FMUState` points to.
 pub struct FmuState<M: Model> {
     magic: u64,
+    /// The description's identity written into the serialized form and required when reading it.
+    token: &'static str,
     pub snapshot: Snapshot<M::State>,
-    /// The serialized form, made by fmi2SerializedFMUstateSize and reused by fmi2SerializeFMUstate.
+    /// The serialized form, made by fmiSerializedFMUStateSize and reused by fmiSerializeFMUState.
     pub serialized: Option<Vec<u8>>,
 }
 
 impl<M: Model> FmuState<M> {
     const MAGIC: u64 = fnv1a64(M::INFO.model_identifier.as_bytes()) ^ 0x5354_4154_4553_5441;
 
-    pub fn new(snapshot: Snapshot<M::State>) -> Self {
-        FmuState { magic: Self::MAGIC, snapshot, serialized: None }
+    pub fn new(snapshot: Snapshot<M::State>, token: &'static str) -> Self {
+        FmuState { magic: Self::MAGIC, token, snapshot, serialized: None }
     }
 
     /// The state behind a pointer, if it is a live FMU state of this model.
@@ -74,7 +78,7 @@ impl<M: Model> FmuState<M> {
 
     pub fn serialized(&mut self) -> Result<&[u8], String> {
         if self.serialized.is_none() {
-            self.serialized = Some(serialize::<M>(&self.snapshot)?);
+            self.serialized = Some(serialize(M::INFO.model_identifier, self.token, &self.snapshot)?);
         }
         Ok(self.serialized.as_deref().unwrap_or_default())
     }
@@ -95,13 +99,13 @@ fn push_text(out: &mut Vec<u8>, text: &str) {
     out.extend_from_slice(text.as_bytes());
 }
 
-pub fn serialize<M: Model>(snapshot: &Snapshot<M::State>) -> Result<Vec<u8>, String> {
+fn serialize<S: Serialize>(model_identifier: &str, token: &str, snapshot: &Snapshot<S>) -> Result<Vec<u8>, String> {
     let body = postcard::to_allocvec(snapshot).map_err(|e| format!("cannot encode the state: {e}"))?;
     let mut out = Vec::with_capacity(body.len() + 128);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-    push_text(&mut out, M::INFO.model_identifier);
-    push_text(&mut out, M::GUID);
+    push_text(&mut out, model_identifier);
+    push_text(&mut out, token);
     out.extend_from_slice(&(body.len() as u64).to_le_bytes());
     out.extend_from_slice(&body);
     let checksum = fnv1a64(&out);
@@ -134,7 +138,8 @@ impl<'a> Reader<'a> {
 }
 
 /// Parses and checks a serialized state; every failure says what is wrong with the bytes.
-pub fn deserialize<M: Model>(bytes: &[u8]) -> Result<Snapshot<M::State>, String> {
+/// `token`: the GUID or instantiationToken the state must have been made with.
+pub fn deserialize<M: Model>(bytes: &[u8], token: &str) -> Result<Snapshot<M::State>, String> {
     let mut r = Reader { bytes, at: 0 };
     if r.take(8, "magic number")? != MAGIC {
         return Err("not a serialized FMU state of this project (bad magic number)".into());
@@ -148,8 +153,8 @@ pub fn deserialize<M: Model>(bytes: &[u8]) -> Result<Snapshot<M::State>, String>
         return Err(format!("the state belongs to {identifier}, not {}", M::INFO.model_identifier));
     }
     let guid = r.text("GUID")?;
-    if guid != M::GUID {
-        return Err(format!("the state was made by a build with GUID {guid}, not {}", M::GUID));
+    if guid != token {
+        return Err(format!("the state was made by a build with GUID {guid}, not {token}"));
     }
     let body_len = u64::from_le_bytes(r.take(8, "body length")?.try_into().unwrap_or_default());
     let body = r.take(usize::try_from(body_len).unwrap_or(usize::MAX), "body")?;

@@ -1,0 +1,388 @@
+//! One FMU instance, whatever the FMI version: the values array, the model, the phase, the
+//! time and the logger. Every operation here is safe Rust on slices and returns a neutral
+//! [`Status`]; the version layers turn C arguments into slices and decide which call is legal
+//! in which phase.
+
+use super::logger::Logger;
+use super::phase::{Api, Phase};
+use super::snapshot::Snapshot;
+use super::status::Status;
+use crate::model::{Model, Warn};
+use crate::variables::{Causality, VarType, Variable};
+
+pub struct Core<M: Model> {
+    api: &'static Api,
+    pub logger: Logger,
+    phase: Phase,
+    /// One value per variable, indexed by value reference.
+    values: Vec<f64>,
+    model: Option<M>,
+    /// Inputs changed or time advanced since the outputs were last calculated.
+    outputs_stale: bool,
+    start_time: f64,
+    stop_time: Option<f64>,
+    time: f64,
+    /// Warning topics already logged: each is logged once per instance, not once per step.
+    warned: u32,
+}
+
+/// Relative tolerance on currentCommunicationPoint against the instance's time.
+const TIME_TOLERANCE: f64 = 1e-9;
+
+/// Where a value reference's value lives.
+#[derive(Clone, Copy)]
+enum Slot {
+    Variable(&'static Variable),
+    /// The independent variable of FMI 3.0 (read-only).
+    Time,
+}
+
+struct StepWarnings<'a> {
+    function: &'a str,
+    logger: &'a Logger,
+    warned: &'a mut u32,
+    raised: bool,
+}
+
+impl Warn for StepWarnings<'_> {
+    fn warn(&mut self, topic: u32, message: &str) {
+        let bit = 1u32 << (topic % 32);
+        if *self.warned & bit == 0 {
+            self.logger.warning(&format!("{}: {message} (logged once)", self.function));
+            *self.warned |= bit;
+        }
+        self.raised = true;
+    }
+}
+
+fn start_values(variables: &[Variable]) -> Vec<f64> {
+    variables.iter().map(|v| v.start.unwrap_or(0.0)).collect()
+}
+
+impl<M: Model> Core<M> {
+    pub fn new(api: &'static Api, logger: Logger) -> Self {
+        Core {
+            api,
+            logger,
+            phase: Phase::Instantiated,
+            values: start_values(M::INFO.variables),
+            model: None,
+            outputs_stale: true,
+            start_time: 0.0,
+            stop_time: None,
+            time: 0.0,
+            warned: 0,
+        }
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The value reference of the independent variable, when this version declares one.
+    pub fn time_value_reference(&self) -> Option<u32> {
+        self.api.independent_time.then_some(M::INFO.variables.len() as u32)
+    }
+
+    /// `{prefix}{name}`: a function of this version, for messages that point to another call.
+    fn function(&self, name: &str) -> String {
+        format!("{}{name}", self.api.prefix)
+    }
+
+    fn error(&self, message: &str) -> Status {
+        self.logger.error(message);
+        Status::Error
+    }
+
+    /// Refuses a call: logs `function: why` and returns an error; nothing changes.
+    pub fn refuse(&self, function: &str, why: &str) -> Status {
+        self.error(&format!("{function}: {why}"))
+    }
+
+    /// Refuses a call that the state machine does not allow now; the phase is left as it is.
+    pub fn refuse_illegal_call(&self, function: &str) -> Status {
+        self.refuse(function, &format!("illegal call sequence: not allowed in state {}", (self.api.state_name)(self.phase)))
+    }
+
+    /// A panic inside a call: the instance cannot be trusted any more.
+    pub fn fail_internally(&mut self, function: &str) -> Status {
+        self.phase = Phase::Error;
+        self.error(&format!("{function}: internal error; the instance is now in the Error state"))
+    }
+
+    pub fn set_debug_logging(&mut self, function: &str, on: bool, categories: &[&str]) -> Status {
+        match self.logger.set_debug_logging(on, categories) {
+            Ok(()) => Status::Ok,
+            Err(message) => self.refuse(function, &message),
+        }
+    }
+
+    /// Start and stop time of the experiment (fmi2SetupExperiment; part of
+    /// fmi3EnterInitializationMode).
+    pub fn setup_experiment(&mut self, function: &str, start_time: f64, stop_time: Option<f64>) -> Status {
+        if !start_time.is_finite() {
+            return self.refuse(function, &format!("startTime = {start_time} is not finite"));
+        }
+        if let Some(stop) = stop_time {
+            if !(stop.is_finite() && stop >= start_time) {
+                return self.refuse(function, &format!("stopTime = {stop} must be finite and >= startTime = {start_time}"));
+            }
+        }
+        self.start_time = start_time;
+        self.time = start_time;
+        self.stop_time = stop_time;
+        Status::Ok
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        self.phase = Phase::Initialization;
+        self.logger.event("entered initialization mode");
+        Status::Ok
+    }
+
+    /// Builds the model; `next` is the phase after initialisation (Stepping, or FMI 3.0 Event).
+    pub fn exit_initialization_mode(&mut self, function: &str, next: Phase) -> Status {
+        match M::new(&self.values, self.start_time) {
+            Ok(model) => {
+                self.model = Some(model);
+                self.outputs_stale = true;
+                self.time = self.start_time;
+                self.phase = next;
+                self.logger.event(&format!("initialized at t = {}", self.time));
+                Status::Ok
+            }
+            Err(message) => self.refuse(function, &format!(
+                "{message}; the instance stays in initialization mode: set a valid value and call {function} again"
+            )),
+        }
+    }
+
+    /// Between FMI 3.0 Event Mode and Step Mode: nothing to compute (the models have no events).
+    pub fn switch_mode(&mut self, phase: Phase) -> Status {
+        debug_assert!(phase.initialized());
+        self.phase = phase;
+        Status::Ok
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        self.phase = Phase::Terminated;
+        self.logger.event(&format!("terminated at t = {}", self.time));
+        Status::Ok
+    }
+
+    /// Back to the state right after instantiation (logging settings kept).
+    pub fn reset(&mut self) -> Status {
+        self.values = start_values(M::INFO.variables);
+        self.model = None;
+        self.outputs_stale = true;
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.time = 0.0;
+        self.warned = 0;
+        self.phase = Phase::Instantiated;
+        self.logger.event("reset");
+        Status::Ok
+    }
+
+    /// The slot behind a value reference, if it exists and has the type the call is for.
+    fn lookup(&self, function: &str, vr: u32, var_type: VarType) -> Result<Slot, Status> {
+        let variables = M::INFO.variables;
+        if self.time_value_reference() == Some(vr) {
+            return match var_type {
+                VarType::Real => Ok(Slot::Time),
+                other => Err(self.refuse(function, &format!("value reference {vr} is time of type Real, not {other:?}"))),
+            };
+        }
+        match variables.get(vr as usize) {
+            Some(v) if v.var_type == var_type => Ok(Slot::Variable(v)),
+            Some(v) => Err(self.refuse(function, &format!(
+                "value reference {vr} is {} of type {:?}, not {:?}",
+                v.name, v.var_type, var_type
+            ))),
+            None => Err(self.refuse(function, &format!(
+                "value reference {vr} does not exist (valid: 0..{})",
+                variables.len() - 1 + self.api.independent_time as usize
+            ))),
+        }
+    }
+
+    /// Brings outputs up to date with the inputs and state.
+    fn refresh_outputs(&mut self, function: &str) -> Result<(), Status> {
+        if !self.outputs_stale {
+            return Ok(());
+        }
+        let calculated = match &mut self.model {
+            Some(model) => model.calculate_outputs(&mut self.values),
+            // Before initialisation ends: outputs follow from the parameters set so far.
+            None => M::new(&self.values, self.start_time)
+                .map_err(|message| format!("outputs cannot be calculated yet: {message}"))
+                .and_then(|mut model| model.calculate_outputs(&mut self.values)),
+        };
+        match calculated {
+            Ok(()) => {
+                self.outputs_stale = false;
+                Ok(())
+            }
+            Err(message) => Err(self.refuse(function, &message)),
+        }
+    }
+
+    /// Reads values of one type; writes `out` only when every reference is valid.
+    pub fn get(&mut self, function: &str, var_type: VarType, vrs: &[u32], out: &mut [f64]) -> Status {
+        let mut reads_output = false;
+        for &vr in vrs {
+            match self.lookup(function, vr, var_type) {
+                Ok(Slot::Variable(v)) => reads_output |= v.causality == Causality::Output,
+                Ok(Slot::Time) => {}
+                Err(status) => return status,
+            }
+        }
+        if reads_output {
+            if let Err(status) = self.refresh_outputs(function) {
+                return status;
+            }
+        }
+        for (slot, &vr) in out.iter_mut().zip(vrs) {
+            *slot = self.values.get(vr as usize).copied().unwrap_or(self.time);
+        }
+        Status::Ok
+    }
+
+    /// Writes values of one type, all or nothing: nothing is stored if any element is refused.
+    pub fn set(&mut self, function: &str, var_type: VarType, vrs: &[u32], values: &[f64]) -> Status {
+        let initialized = self.phase.initialized();
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = match self.lookup(function, vr, var_type) {
+                Ok(Slot::Variable(v)) => v,
+                Ok(Slot::Time) => {
+                    return self.refuse(function, &format!("cannot set time (value reference {vr}): it is the independent variable, advanced by {}", self.function("DoStep")))
+                }
+                Err(status) => return status,
+            };
+            let allowed = if initialized { v.settable_after_init() } else { v.settable_before_init() };
+            if !allowed {
+                let why = match v.causality {
+                    Causality::Output => "it is an output".to_string(),
+                    _ => format!("it is a fixed parameter and the instance is in state {}", (self.api.state_name)(self.phase)),
+                };
+                return self.refuse(function, &format!("cannot set {} (value reference {vr}): {why}", v.name));
+            }
+            if !value.is_finite() {
+                return self.refuse(function, &format!("{} = {value} is not finite; value not changed", v.name));
+            }
+        }
+        let tunes = initialized && vrs.iter().any(|&vr| M::INFO.variables[vr as usize].causality == Causality::Parameter);
+        // Only a tuning (rare) keeps the old values, to put them back if the model refuses.
+        let previous = tunes.then(|| self.values.clone());
+        for (&vr, &value) in vrs.iter().zip(values) {
+            self.values[vr as usize] = value;
+        }
+        if let (Some(previous), Some(model)) = (previous, self.model.as_mut()) {
+            if let Err(message) = model.retune(&self.values) {
+                self.values = previous;
+                return self.refuse(function, &format!("{message}; the old values are kept"));
+            }
+        }
+        if !vrs.is_empty() {
+            self.outputs_stale = true;
+        }
+        Status::Ok
+    }
+
+    pub fn do_step(&mut self, function: &str, communication_point: f64, step: f64) -> Status {
+        if !(step.is_finite() && step > 0.0) {
+            return self.refuse(function, &format!("communicationStepSize = {step} must be finite and > 0"));
+        }
+        let tolerance = TIME_TOLERANCE * self.time.abs().max(1.0);
+        if !communication_point.is_finite() || (communication_point - self.time).abs() > tolerance {
+            return self.refuse(function, &format!(
+                "currentCommunicationPoint = {communication_point} does not match the instance's time {}",
+                self.time
+            ));
+        }
+        if let Some(stop) = self.stop_time {
+            let end = communication_point + step;
+            if end > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
+                return self.refuse(function, &format!("the step ends at t = {end}, after stopTime = {stop}"));
+            }
+        }
+        let Some(model) = self.model.as_mut() else {
+            return self.refuse(function, "no model (internal error)");
+        };
+        let mut warnings = StepWarnings { function, logger: &self.logger, warned: &mut self.warned, raised: false };
+        // Take the master's time as the step's start, so the instance's time is
+        // always currentCommunicationPoint + h and never drifts from the master's.
+        match model.do_step(&self.values, communication_point, step, &mut warnings) {
+            Ok(()) => {
+                let raised = warnings.raised;
+                self.time = communication_point + step;
+                self.outputs_stale = true;
+                if raised { Status::Warning } else { Status::Ok }
+            }
+            Err(e) if e.refused => {
+                self.refuse(function, &format!("{}; nothing changed, the instance is still at t = {}", e.message, self.time))
+            }
+            Err(e) => {
+                self.phase = Phase::Error;
+                let (reset, free) = (self.function("Reset"), self.function("FreeInstance"));
+                self.refuse(function, &format!(
+                    "{}; the instance is now in the Error state (call {reset} or {free})",
+                    e.message
+                ))
+            }
+        }
+    }
+
+    /// Everything that determines the future, for fmiGetFMUState.
+    pub fn snapshot(&self) -> Snapshot<M::State> {
+        Snapshot {
+            phase: self.phase,
+            values: self.values.clone(),
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            time: self.time,
+            warned: self.warned,
+            model: self.model.as_ref().map(M::save_state),
+        }
+    }
+
+    /// fmiSetFMUState: all or nothing; on error the instance is unchanged.
+    pub fn restore(&mut self, snapshot: &Snapshot<M::State>) -> Result<(), String> {
+        let variables = M::INFO.variables;
+        if snapshot.values.len() != variables.len() {
+            return Err(format!("the state has {} values, the model {}", snapshot.values.len(), variables.len()));
+        }
+        for (v, x) in variables.iter().zip(&snapshot.values) {
+            let not_integer = v.var_type == VarType::Integer && (x.fract() != 0.0 || !(i32::MIN as f64..=i32::MAX as f64).contains(x));
+            if !x.is_finite() || not_integer {
+                return Err(format!("the state's value of {} = {x} is not a valid {:?}", v.name, v.var_type));
+            }
+        }
+        if !(snapshot.start_time.is_finite() && snapshot.time.is_finite()) {
+            return Err("the state's time is not finite".into());
+        }
+        let built = !matches!(snapshot.phase, Phase::Instantiated | Phase::Initialization);
+        let model = match (&snapshot.model, built) {
+            (Some(saved), true) => {
+                let mut model = M::new(&snapshot.values, snapshot.start_time)?;
+                model.restore_state(saved)?;
+                Some(model)
+            }
+            (None, false) => None,
+            _ => return Err(format!("the state in {} does not fit its model data", (self.api.state_name)(snapshot.phase))),
+        };
+        self.phase = snapshot.phase;
+        self.values.clone_from(&snapshot.values);
+        self.start_time = snapshot.start_time;
+        self.stop_time = snapshot.stop_time;
+        self.time = snapshot.time;
+        self.warned = snapshot.warned;
+        self.model = model;
+        self.outputs_stale = true;
+        Ok(())
+    }
+}
