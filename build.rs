@@ -1,5 +1,6 @@
-//! Renders each FMU's modelDescription.xml from its variable table (the single
-//! source of truth) into OUT_DIR; the library embeds the text and its GUID.
+//! Renders each FMU's modelDescription.xml, FMI 2.0 and FMI 3.0, from its variable table
+//! (the single source of truth) into OUT_DIR; the library embeds the texts and their GUID /
+//! instantiationToken.
 
 #[allow(dead_code)]
 #[path = "src/variables.rs"]
@@ -11,23 +12,33 @@ mod lugre_ball_screw;
 #[path = "src/models/friction_controller/variables.rs"]
 mod friction_controller;
 
-#[path = "build/model_description.rs"]
-mod model_description;
+#[path = "build/description_parts.rs"]
+mod description_parts;
+
+#[path = "build/fmi2_description.rs"]
+mod fmi2_description;
+
+#[path = "build/fmi3_description.rs"]
+mod fmi3_description;
 
 fn main() {
     println!("cargo:rerun-if-changed=src/variables.rs");
     println!("cargo:rerun-if-changed=src/models");
     println!("cargo:rerun-if-changed=build");
     let out_dir = std::path::PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
+    let write = |name: String, text: &str| std::fs::write(out_dir.join(&name), text).unwrap_or_else(|e| panic!("{name}: {e}"));
     for info in [
         &lugre_ball_screw::INFO,
         &friction_controller::INFO,
         &lugre_ball_screw::INERT_INFO,
         &friction_controller::INERT_INFO,
     ] {
-        let rendered = model_description::render(info);
         let id = info.model_identifier;
-        std::fs::write(out_dir.join(format!("{id}.xml")), &rendered.xml).expect("write xml");
-        std::fs::write(out_dir.join(format!("{id}.guid")), &rendered.guid).expect("write guid");
+        let fmi2 = fmi2_description::render(info);
+        write(format!("{id}.xml"), &fmi2.xml);
+        write(format!("{id}.guid"), &fmi2.guid);
+        let fmi3 = fmi3_description::render(info);
+        write(format!("{id}.fmi3.xml"), &fmi3.xml);
+        write(format!("{id}.fmi3.token"), &fmi3.guid);
     }
 }

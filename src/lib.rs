@@ -20,3 +20,4 @@ pub mod models;
 pub mod instance;
 
 pub mod fmi2;
+pub mod fmi3;

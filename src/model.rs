@@ -1,5 +1,5 @@
-//! The small trait that each FMU's model implements. The FMI glue ([`crate::fmi2`])
-//! is written once over it; an FMI 3.0 layer can sit beside it over the same trait.
+//! The small trait that each FMU's model implements. The instance core ([`crate::instance`])
+//! is written once over it, and the FMI 2.0 and 3.0 layers over the core.
 //!
 //! Values live in one `f64` array indexed by value reference (Integer variables
 //! hold exact integers), owned by the glue; the model reads its parameters and
@@ -49,6 +49,10 @@ pub trait Model: Sized + Send + 'static {
     const MODEL_DESCRIPTION: &'static str;
     /// Hash of the description; checked at instantiation.
     const GUID: &'static str;
+    /// The FMI 3.0 modelDescription.xml, rendered from the same `INFO`.
+    const MODEL_DESCRIPTION_FMI3: &'static str;
+    /// Hash of the FMI 3.0 description: its instantiationToken, checked at instantiation.
+    const INSTANTIATION_TOKEN: &'static str;
 
     /// Builds the model from parameter and initial values at the end of
     /// initialisation (time = the experiment's start time). The error names the
@@ -68,19 +72,21 @@ pub trait Model: Sized + Send + 'static {
     /// then restores the old values, so the model must be left as it was.
     fn retune(&mut self, values: &[f64]) -> Result<(), String>;
 
-    /// The evolving state, for fmi2GetFMUstate.
+    /// The evolving state, for fmi2GetFMUstate / fmi3GetFMUState.
     fn save_state(&self) -> Self::State;
 
-    /// Restores a saved state onto a model built from the same values (fmi2SetFMUstate).
+    /// Restores a saved state onto a model built from the same values (fmiSetFMUState).
     /// Refuses a state that does not fit the parameters, naming what does not fit.
     fn restore_state(&mut self, state: &Self::State) -> Result<(), String>;
 }
 
-/// Declares the generated description of a model: use inside `impl Model`.
+/// Declares the generated descriptions of a model (FMI 2.0 and 3.0): use inside `impl Model`.
 #[macro_export]
 macro_rules! generated_description {
     ($id:literal) => {
         const MODEL_DESCRIPTION: &'static str = include_str!(concat!(env!("OUT_DIR"), "/", $id, ".xml"));
         const GUID: &'static str = include_str!(concat!(env!("OUT_DIR"), "/", $id, ".guid"));
+        const MODEL_DESCRIPTION_FMI3: &'static str = include_str!(concat!(env!("OUT_DIR"), "/", $id, ".fmi3.xml"));
+        const INSTANTIATION_TOKEN: &'static str = include_str!(concat!(env!("OUT_DIR"), "/", $id, ".fmi3.token"));
     };
 }

@@ -1,0 +1,102 @@
+// Renders modelDescription.xml (FMI 2.0 Co-Simulation) from a model's variable table.
+// Included by build.rs; the rendered text is embedded in the library, so the XML and
+// the binary come from the same declaration.
+
+use quick_xml::events::{BytesText, Event};
+
+use crate::description_parts::*;
+use crate::variables::{ModelInfo, VarType};
+
+fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
+    let mut w = start_document()?;
+    w.create_element("fmiModelDescription")
+        .with_attributes([
+            ("fmiVersion", "2.0"),
+            ("modelName", info.model_name),
+            ("guid", guid),
+            ("description", info.description),
+            ("generationTool", concat!("frictionfmu ", env!("CARGO_PKG_VERSION"))),
+            ("variableNamingConvention", "flat"),
+            ("numberOfEventIndicators", "0"),
+        ])
+        .write_inner_content(|w| {
+            w.create_element("CoSimulation")
+                .with_attributes([
+                    ("modelIdentifier", info.model_identifier),
+                    ("needsExecutionTool", "false"),
+                    ("canHandleVariableCommunicationStepSize", "true"),
+                    ("canInterpolateInputs", "false"),
+                    ("maxOutputDerivativeOrder", "0"),
+                    ("canRunAsynchronuously", "false"),
+                    ("canBeInstantiatedOnlyOncePerProcess", "false"),
+                    ("canNotUseMemoryManagementFunctions", "true"),
+                    ("canGetAndSetFMUstate", "true"),
+                    ("canSerializeFMUstate", "true"),
+                    ("providesDirectionalDerivative", "false"),
+                ])
+                .write_empty()?;
+            write_units(w, info, &[])?;
+            write_log_categories_and_experiment(w)?;
+            w.create_element("ModelVariables").write_inner_content(|w| {
+                for (i, v) in info.variables.iter().enumerate() {
+                    w.write_event(Event::Comment(BytesText::new(&format!(" index {} ", i + 1))))?;
+                    let vr = v.value_reference.to_string();
+                    let mut attrs = vec![
+                        ("name", v.name),
+                        ("valueReference", vr.as_str()),
+                        ("causality", causality_name(v.causality)),
+                        ("variability", variability_name(v.variability)),
+                    ];
+                    if let Some(initial) = initial_name(v.causality) {
+                        attrs.push(("initial", initial));
+                    }
+                    if !v.description.is_empty() {
+                        attrs.push(("description", v.description));
+                    }
+                    w.create_element("ScalarVariable").with_attributes(attrs).write_inner_content(|w| {
+                        let type_name = match v.var_type {
+                            VarType::Real => "Real",
+                            VarType::Integer => "Integer",
+                        };
+                        let values = value_attributes(v);
+                        let attrs = values.iter().map(|(k, x)| (*k, x.as_str()));
+                        w.create_element(type_name).with_attributes(attrs).write_empty()?;
+                        Ok(())
+                    })?;
+                }
+                Ok(())
+            })?;
+            // ModelStructure refers to variables by their 1-based index in ModelVariables.
+            let index = |position: usize| position + 1;
+            w.create_element("ModelStructure").write_inner_content(|w| {
+                let outputs = outputs(info);
+                w.create_element("Outputs").write_inner_content(|w| {
+                    for (i, v) in &outputs {
+                        let at = index(*i).to_string();
+                        let deps = dependency_list(info, v.depends_on, index);
+                        w.create_element("Unknown")
+                            .with_attributes([("index", at.as_str()), ("dependencies", deps.as_str())])
+                            .write_empty()?;
+                    }
+                    Ok(())
+                })?;
+                w.create_element("InitialUnknowns").write_inner_content(|w| {
+                    for (i, v) in &outputs {
+                        let at = index(*i).to_string();
+                        let deps = dependency_list(info, &initial_dependencies(v), index);
+                        w.create_element("Unknown")
+                            .with_attributes([("index", at.as_str()), ("dependencies", deps.as_str())])
+                            .write_empty()?;
+                    }
+                    Ok(())
+                })?;
+                Ok(())
+            })?;
+            Ok(())
+        })?;
+    Ok(finish_document(w))
+}
+
+pub fn render(info: &ModelInfo) -> Rendered {
+    crate::description_parts::render(info, write_description)
+}

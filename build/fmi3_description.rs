@@ -1,0 +1,107 @@
+// Renders modelDescription.xml (FMI 3.0 Co-Simulation) from the same variable table as the
+// FMI 2.0 one: the same names, value references, units, start values and bounds, plus the
+// independent variable `time` that FMI 3.0 requires (section 2.4.7.4). Included by build.rs.
+
+use crate::description_parts::*;
+use crate::variables::{ModelInfo, VarType};
+
+/// Where the FMU serves its time: the value reference after the model's variables.
+pub fn time_value_reference(info: &ModelInfo) -> usize {
+    info.variables.len()
+}
+
+fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
+    let mut w = start_document()?;
+    w.create_element("fmiModelDescription")
+        .with_attributes([
+            ("fmiVersion", "3.0"),
+            ("modelName", info.model_name),
+            ("instantiationToken", token),
+            ("description", info.description),
+            ("generationTool", concat!("frictionfmu ", env!("CARGO_PKG_VERSION"))),
+            ("variableNamingConvention", "flat"),
+        ])
+        .write_inner_content(|w| {
+            // Section 4.4.1: the capability flags. Event Mode is offered (hasEventMode) although the
+            // models have no events, so that masters which use it can; early return never happens.
+            w.create_element("CoSimulation")
+                .with_attributes([
+                    ("modelIdentifier", info.model_identifier),
+                    ("needsExecutionTool", "false"),
+                    ("canBeInstantiatedOnlyOncePerProcess", "false"),
+                    ("canGetAndSetFMUState", "true"),
+                    ("canSerializeFMUState", "true"),
+                    ("providesDirectionalDerivatives", "false"),
+                    ("providesAdjointDerivatives", "false"),
+                    ("providesPerElementDependencies", "true"),
+                    ("canHandleVariableCommunicationStepSize", "true"),
+                    ("maxOutputDerivativeOrder", "0"),
+                    ("providesIntermediateUpdate", "false"),
+                    ("mightReturnEarlyFromDoStep", "false"),
+                    ("canReturnEarlyAfterIntermediateUpdate", "false"),
+                    ("hasEventMode", "true"),
+                    ("providesEvaluateDiscreteStates", "false"),
+                ])
+                .write_empty()?;
+            write_units(w, info, &["s"])?;
+            write_log_categories_and_experiment(w)?;
+            let time_vr = time_value_reference(info).to_string();
+            w.create_element("ModelVariables").write_inner_content(|w| {
+                w.create_element("Float64")
+                    .with_attributes([
+                        ("name", "time"),
+                        ("valueReference", time_vr.as_str()),
+                        ("causality", "independent"),
+                        ("variability", "continuous"),
+                        ("description", "Simulation time"),
+                        ("unit", "s"),
+                    ])
+                    .write_empty()?;
+                for v in info.variables {
+                    let vr = v.value_reference.to_string();
+                    let mut attrs = vec![
+                        ("name", v.name),
+                        ("valueReference", vr.as_str()),
+                        ("causality", causality_name(v.causality)),
+                        ("variability", variability_name(v.variability)),
+                    ];
+                    if let Some(initial) = initial_name(v.causality) {
+                        attrs.push(("initial", initial));
+                    }
+                    if !v.description.is_empty() {
+                        attrs.push(("description", v.description));
+                    }
+                    let values = value_attributes(v);
+                    attrs.extend(values.iter().map(|(k, x)| (*k, x.as_str())));
+                    let type_name = match v.var_type {
+                        VarType::Real => "Float64",
+                        VarType::Integer => "Int32",
+                    };
+                    w.create_element(type_name).with_attributes(attrs).write_empty()?;
+                }
+                Ok(())
+            })?;
+            // Section 2.4.8: ModelStructure refers to variables by value reference.
+            let vr_of = |position: usize| info.variables[position].value_reference as usize;
+            w.create_element("ModelStructure").write_inner_content(|w| {
+                let outputs = outputs(info);
+                for (element, initial) in [("Output", false), ("InitialUnknown", true)] {
+                    for (i, v) in &outputs {
+                        let vr = vr_of(*i).to_string();
+                        let names = if initial { initial_dependencies(v) } else { v.depends_on.to_vec() };
+                        let deps = dependency_list(info, &names, vr_of);
+                        w.create_element(element)
+                            .with_attributes([("valueReference", vr.as_str()), ("dependencies", deps.as_str())])
+                            .write_empty()?;
+                    }
+                }
+                Ok(())
+            })?;
+            Ok(())
+        })?;
+    Ok(finish_document(w))
+}
+
+pub fn render(info: &ModelInfo) -> Rendered {
+    crate::description_parts::render(info, write_description)
+}

@@ -1,0 +1,106 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="FrictionController" instantiationToken="{18b62387-2ee0-4d51-056c-c4a0e70d038c}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
+  <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="true" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false"/>
+  <UnitDefinitions>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="1/s">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="1/s2">
+      <BaseUnit s="-2"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit s="-2" rad="1"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m/rad">
+      <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusError" description="Errors: misuse of the FMI API, invalid values, failed steps"/>
+    <Category name="logStatusWarning" description="Warnings: accepted calls that deserve attention"/>
+    <Category name="logEvents" description="Lifecycle events: instantiate, initialise, terminate, reset"/>
+    <Category name="logAll" description="Everything, including per-call debug messages"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="20" stepSize="0.004"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="39" causality="independent" variability="continuous" description="Simulation time" unit="s"/>
+    <Float64 name="q" valueReference="0" causality="input" variability="continuous" description="Measured position" unit="rad" start="0.0"/>
+    <Float64 name="qdot" valueReference="1" causality="input" variability="continuous" description="Measured velocity" unit="rad/s" start="0.0"/>
+    <Float64 name="q_ref" valueReference="2" causality="input" variability="continuous" description="External reference position, used when reference = 0" unit="rad" start="0.0"/>
+    <Float64 name="qdot_ref" valueReference="3" causality="input" variability="continuous" description="External reference velocity, used when reference = 0" unit="rad/s" start="0.0"/>
+    <Float64 name="qddot_ref" valueReference="4" causality="input" variability="continuous" description="External reference acceleration, used when reference = 0" unit="rad/s2" start="0.0"/>
+    <Float64 name="u" valueReference="5" causality="output" variability="discrete" initial="calculated" description="Torque command, saturated to +-u_max; computed at each sample instant and held in between" unit="N.m"/>
+    <Float64 name="q_d" valueReference="6" causality="output" variability="discrete" initial="calculated" description="Reference position in use" unit="rad"/>
+    <Float64 name="e" valueReference="7" causality="output" variability="discrete" initial="calculated" description="Tracking error q_d - q (eq. 10)" unit="rad"/>
+    <Float64 name="s" valueReference="8" causality="output" variability="discrete" initial="calculated" description="Sliding variable edot + c1*e + c2*integral(e) (eq. 9)" unit="rad/s"/>
+    <Float64 name="z_hat" valueReference="9" causality="output" variability="discrete" initial="calculated" description="Observer estimate of the bristle deflection z (eqs. 37-38)" unit="rad"/>
+    <Float64 name="T_z_hat" valueReference="10" causality="output" variability="discrete" initial="calculated" description="Estimated friction torque Phi(qdot)*z_hat (eq. 20)" unit="N.m"/>
+    <Float64 name="T_d_hat" valueReference="11" causality="output" variability="discrete" initial="calculated" description="RFNN estimate of the lumped friction uncertainty (eqs. 21-28)" unit="N.m"/>
+    <Float64 name="U_hat" valueReference="12" causality="output" variability="discrete" initial="calculated" description="Adaptive estimate of the RFNN approximation error (eq. 41)" unit="N.m"/>
+    <Int32 name="mode" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="0 = SMC (eq. 11 without the friction term), 1 = SOB (eq. 20 without T_d_hat), 2 = SOB+RFNR (eq. 34)" start="2"/>
+    <Int32 name="reference" valueReference="14" causality="parameter" variability="fixed" initial="exact" description="0 = external inputs q_ref, qdot_ref, qddot_ref; 1 = paper profile 0.2*(1-exp(-2*pi*0.3*t))*sin(2*pi*0.05*t)" start="1"/>
+    <Float64 name="sample_period" valueReference="15" causality="parameter" variability="fixed" initial="exact" description="Controller sampling period (&gt; 0)" unit="s" start="0.004"/>
+    <Float64 name="J" valueReference="16" causality="parameter" variability="fixed" initial="exact" description="Nominal inertia used by the controller (&gt; 0)" unit="kg.m2" start="0.246"/>
+    <Float64 name="sigma0" valueReference="17" causality="parameter" variability="fixed" initial="exact" description="Nominal bristle stiffness (&gt; 0)" unit="N.m/rad" start="86.4"/>
+    <Float64 name="sigma1" valueReference="18" causality="parameter" variability="fixed" initial="exact" description="Nominal bristle damping (&gt; 0: the observer divides by it)" unit="N.m.s/rad" start="4.7"/>
+    <Float64 name="sigma2" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Nominal viscous friction (&gt;= 0)" unit="N.m.s/rad" start="0.05"/>
+    <Float64 name="T_c" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Nominal Coulomb friction (0 &lt; T_c &lt;= T_s)" unit="N.m" start="0.088"/>
+    <Float64 name="T_s" valueReference="21" causality="parameter" variability="fixed" initial="exact" description="Nominal stiction level (&gt;= T_c)" unit="N.m" start="0.11"/>
+    <Float64 name="qdot_s" valueReference="22" causality="parameter" variability="fixed" initial="exact" description="Nominal Stribeck velocity (&gt; 0)" unit="rad/s" start="0.056"/>
+    <Float64 name="stribeck_exponent" valueReference="23" causality="parameter" variability="fixed" initial="exact" description="Nominal exponent i of eq. 4 (&gt; 0)" unit="1" start="2.0"/>
+    <Float64 name="c1" valueReference="24" causality="parameter" variability="tunable" initial="exact" description="Sliding surface gain (&gt; 0)" unit="1/s" start="2.0"/>
+    <Float64 name="c2" valueReference="25" causality="parameter" variability="tunable" initial="exact" description="Sliding surface integral gain (&gt;= 0)" unit="1/s2" start="1.0"/>
+    <Float64 name="beta" valueReference="26" causality="parameter" variability="tunable" initial="exact" description="Reaching gain (&gt; 0; about [35, 120] works at a 4 ms sample)" unit="N.m.s/rad" start="60.0"/>
+    <Float64 name="k1" valueReference="27" causality="parameter" variability="tunable" initial="exact" description="Observer gain of eq. 37 (&gt;= 0)" unit="1" start="0.0"/>
+    <Float64 name="eta" valueReference="28" causality="parameter" variability="tunable" initial="exact" description="Adaptation gain of eq. 41 (&gt;= 0)" unit="N.m/rad" start="2000.0"/>
+    <Float64 name="u_max" valueReference="29" causality="parameter" variability="tunable" initial="exact" description="Actuator saturation (&gt; 0)" unit="N.m" start="3.0"/>
+    <Float64 name="rfnn_e_scale" valueReference="30" causality="parameter" variability="fixed" initial="exact" description="RFNN input normalisation of e (&gt; 0)" unit="rad" start="0.001"/>
+    <Float64 name="rfnn_edot_scale" valueReference="31" causality="parameter" variability="fixed" initial="exact" description="RFNN input normalisation of edot (&gt; 0)" unit="rad/s" start="0.01"/>
+    <Float64 name="rfnn_lr_w" valueReference="32" causality="parameter" variability="tunable" initial="exact" description="RFNN learning rate of the output weights, per second (&gt;= 0)" unit="1" start="10000.0"/>
+    <Float64 name="rfnn_lr_m" valueReference="33" causality="parameter" variability="tunable" initial="exact" description="RFNN learning rate of the membership centres, per second (&gt;= 0)" unit="1" start="1.0"/>
+    <Float64 name="rfnn_lr_sigma" valueReference="34" causality="parameter" variability="tunable" initial="exact" description="RFNN learning rate of the membership widths, per second (&gt;= 0)" unit="1" start="1.0"/>
+    <Float64 name="rfnn_lr_r" valueReference="35" causality="parameter" variability="tunable" initial="exact" description="RFNN learning rate of the recurrent weights, per second (&gt;= 0)" unit="1" start="1.0"/>
+    <Int32 name="rfnn_seed" valueReference="36" causality="parameter" variability="fixed" initial="exact" description="Seed of the RFNN initialisation" start="0"/>
+    <Int32 name="rfnn_learning_signal" valueReference="37" causality="parameter" variability="fixed" initial="exact" description="Output error delta of the RFNN learning law: 0 = e (gradient of e^2/2, eq. 29), 1 = s; not in the contract v1" start="0"/>
+    <Int32 name="computation_delay" valueReference="38" causality="parameter" variability="fixed" initial="exact" description="0 = u at t_k from the inputs set at t_k (direct feedthrough); 1 = u served on [t_k, t_k+1) computed at t_k-1 from the inputs set then, at the plant state predicted one sample ahead: no direct feedthrough, the same trajectory in Gauss-Seidel and Jacobi masters" min="0" max="1" start="0"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="5" dependencies="0 1 2 3 4"/>
+    <Output valueReference="6" dependencies="2"/>
+    <Output valueReference="7" dependencies="0 2"/>
+    <Output valueReference="8" dependencies="0 1 2 3"/>
+    <Output valueReference="9" dependencies="0 1 2 3"/>
+    <Output valueReference="10" dependencies="0 1 2 3"/>
+    <Output valueReference="11" dependencies="0 1 2 3"/>
+    <Output valueReference="12" dependencies=""/>
+    <InitialUnknown valueReference="5" dependencies="0 1 2 3 4 13 14 16 17 18 19 20 21 22 23 24 25 26 27 29 30 31 36"/>
+    <InitialUnknown valueReference="6" dependencies="2 14"/>
+    <InitialUnknown valueReference="7" dependencies="0 2 14"/>
+    <InitialUnknown valueReference="8" dependencies="0 1 2 3 14 24"/>
+    <InitialUnknown valueReference="9" dependencies="0 1 2 3 14 16 18 24 27"/>
+    <InitialUnknown valueReference="10" dependencies="0 1 2 3 14 16 17 18 20 21 22 23 24 27"/>
+    <InitialUnknown valueReference="11" dependencies="0 1 2 3 13 14 30 31 36"/>
+    <InitialUnknown valueReference="12" dependencies=""/>
+  </ModelStructure>
+</fmiModelDescription>
