@@ -93,7 +93,7 @@ pub fn initial_dependencies(v: &Variable) -> Vec<&'static str> {
     names
 }
 
-pub fn causality_name(c: Causality) -> &'static str {
+fn causality_name(c: Causality) -> &'static str {
     match c {
         Causality::Parameter => "parameter",
         Causality::Input => "input",
@@ -101,7 +101,7 @@ pub fn causality_name(c: Causality) -> &'static str {
     }
 }
 
-pub fn variability_name(v: Variability) -> &'static str {
+fn variability_name(v: Variability) -> &'static str {
     match v {
         Variability::Fixed => "fixed",
         Variability::Tunable => "tunable",
@@ -110,9 +110,27 @@ pub fn variability_name(v: Variability) -> &'static str {
     }
 }
 
+/// name, valueReference, causality, variability, initial (where stated) and description (if any),
+/// the same in both versions.
+pub fn variable_attributes<'a>(v: &Variable, vr: &'a str) -> Vec<(&'static str, &'a str)> {
+    let mut attrs = vec![
+        ("name", v.name),
+        ("valueReference", vr),
+        ("causality", causality_name(v.causality)),
+        ("variability", variability_name(v.variability)),
+    ];
+    if let Some(initial) = initial_name(v.causality) {
+        attrs.push(("initial", initial));
+    }
+    if !v.description.is_empty() {
+        attrs.push(("description", v.description));
+    }
+    attrs
+}
+
 /// `initial` where the description states it: parameters exact, outputs calculated; inputs
 /// take the default (exact).
-pub fn initial_name(c: Causality) -> Option<&'static str> {
+fn initial_name(c: Causality) -> Option<&'static str> {
     match c {
         Causality::Parameter => Some("exact"),
         Causality::Output => Some("calculated"),

@@ -41,18 +41,7 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
                 for (i, v) in info.variables.iter().enumerate() {
                     w.write_event(Event::Comment(BytesText::new(&format!(" index {} ", i + 1))))?;
                     let vr = v.value_reference.to_string();
-                    let mut attrs = vec![
-                        ("name", v.name),
-                        ("valueReference", vr.as_str()),
-                        ("causality", causality_name(v.causality)),
-                        ("variability", variability_name(v.variability)),
-                    ];
-                    if let Some(initial) = initial_name(v.causality) {
-                        attrs.push(("initial", initial));
-                    }
-                    if !v.description.is_empty() {
-                        attrs.push(("description", v.description));
-                    }
+                    let attrs = variable_attributes(v, &vr);
                     w.create_element("ScalarVariable").with_attributes(attrs).write_inner_content(|w| {
                         let type_name = match v.var_type {
                             VarType::Real => "Real",

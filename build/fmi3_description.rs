@@ -59,18 +59,7 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
                     .write_empty()?;
                 for v in info.variables {
                     let vr = v.value_reference.to_string();
-                    let mut attrs = vec![
-                        ("name", v.name),
-                        ("valueReference", vr.as_str()),
-                        ("causality", causality_name(v.causality)),
-                        ("variability", variability_name(v.variability)),
-                    ];
-                    if let Some(initial) = initial_name(v.causality) {
-                        attrs.push(("initial", initial));
-                    }
-                    if !v.description.is_empty() {
-                        attrs.push(("description", v.description));
-                    }
+                    let mut attrs = variable_attributes(v, &vr);
                     let values = value_attributes(v);
                     attrs.extend(values.iter().map(|(k, x)| (*k, x.as_str())));
                     let type_name = match v.var_type {

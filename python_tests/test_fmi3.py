@@ -139,25 +139,27 @@ def test_event_mode_and_step_mode():
         inst.free()
 
 
+def steps(inst, first, end):
+    """doStep k = first .. end-1 at 4 ms; q and z after each step."""
+    trace = []
+    for k in range(first, end):
+        inst.fmu.doStep(k * 0.004, 0.004)
+        trace.append(inst.fmu.getFloat64([inst.vr("q"), inst.vr("z")]))
+    return trace
+
+
 def test_fmu_state_round_trip_and_serialization():
     inst = H3.Instance("LuGreBallScrew")
     try:
         inst.initialize()
         inst.set("u", 0.3)
-        for k in range(50):
-            inst.fmu.doStep(k * 0.004, 0.004)
+        steps(inst, 0, 50)
         state = inst.fmu.getFMUState()
         blob = inst.fmu.serializeFMUState(state)
-        reference = []
-        for k in range(50, 100):
-            inst.fmu.doStep(k * 0.004, 0.004)
-            reference.append(inst.fmu.getFloat64([inst.vr("q"), inst.vr("z")]))
+        reference = steps(inst, 50, 100)
         inst.fmu.setFMUState(state)
         assert inst.get("time") == 50 * 0.004
-        again = []
-        for k in range(50, 100):
-            inst.fmu.doStep(k * 0.004, 0.004)
-            again.append(inst.fmu.getFloat64([inst.vr("q"), inst.vr("z")]))
+        again = steps(inst, 50, 100)
         assert again == reference
         inst.fmu.freeFMUState(state)
     finally:
@@ -166,11 +168,7 @@ def test_fmu_state_round_trip_and_serialization():
     try:
         restored = fresh.fmu.deserializeFMUState(blob)
         fresh.fmu.setFMUState(restored)
-        replay = []
-        for k in range(50, 100):
-            fresh.fmu.doStep(k * 0.004, 0.004)
-            replay.append(fresh.fmu.getFloat64([fresh.vr("q"), fresh.vr("z")]))
-        assert replay == reference
+        assert steps(fresh, 50, 100) == reference
         damaged = bytearray(blob)
         damaged[-20] ^= 1
         data = (c_uint8 * len(damaged)).from_buffer(damaged)

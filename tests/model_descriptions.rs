@@ -1,27 +1,29 @@
-//! The committed copies under modelDescription/ are the descriptions this build generates.
+//! The committed copies under modelDescription/ (FMI 2.0) and modelDescription/fmi3/ are the
+//! descriptions this build generates.
 //! If this fails after an interface change: `cargo run --release --bin package -- --descriptions`.
 
 use frictionfmu::model::Model;
 use frictionfmu::models::{FrictionController, LuGreBallScrew};
 
-fn committed_copy_is_current<M: Model>() {
+/// `directory`: "" (FMI 2.0) or "fmi3/"; `generated`: the description this build embeds.
+fn committed_copy_is_current<M: Model>(directory: &str, generated: &str) {
     let id = M::INFO.model_identifier;
-    let path = format!("{}/modelDescription/{id}.xml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!("{}/modelDescription/{directory}{id}.xml", env!("CARGO_MANIFEST_DIR"));
     let committed = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
     assert!(
-        committed == M::MODEL_DESCRIPTION,
+        committed == generated,
         "{path} is stale: run `cargo run --release --bin package -- --descriptions` and commit it"
     );
 }
 
 #[test]
 fn plant_description_is_current() {
-    committed_copy_is_current::<LuGreBallScrew>();
+    committed_copy_is_current::<LuGreBallScrew>("", LuGreBallScrew::MODEL_DESCRIPTION);
 }
 
 #[test]
 fn controller_description_is_current() {
-    committed_copy_is_current::<FrictionController>();
+    committed_copy_is_current::<FrictionController>("", FrictionController::MODEL_DESCRIPTION);
 }
 
 #[test]
@@ -34,24 +36,14 @@ fn guid_is_in_the_description() {
     }
 }
 
-fn committed_fmi3_copy_is_current<M: Model>() {
-    let id = M::INFO.model_identifier;
-    let path = format!("{}/modelDescription/fmi3/{id}.xml", env!("CARGO_MANIFEST_DIR"));
-    let committed = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    assert!(
-        committed == M::MODEL_DESCRIPTION_FMI3,
-        "{path} is stale: run `cargo run --release --bin package -- --descriptions` and commit it"
-    );
-}
-
 #[test]
 fn fmi3_plant_description_is_current() {
-    committed_fmi3_copy_is_current::<LuGreBallScrew>();
+    committed_copy_is_current::<LuGreBallScrew>("fmi3/", LuGreBallScrew::MODEL_DESCRIPTION_FMI3);
 }
 
 #[test]
 fn fmi3_controller_description_is_current() {
-    committed_fmi3_copy_is_current::<FrictionController>();
+    committed_copy_is_current::<FrictionController>("fmi3/", FrictionController::MODEL_DESCRIPTION_FMI3);
 }
 
 #[test]

@@ -23,7 +23,15 @@ pub struct Call<'a> {
 }
 
 impl Call<'_> {
-    /// Checks the lengths; the slices are made only from checked lengths.
+    /// The value references, once the lengths are checked (slices are made only from checked lengths).
+    ///
+    /// # Safety
+    /// `vr` null or valid for `n_value_references` reads.
+    unsafe fn references<'a, M: Model>(&self, handle: &Handle<M, impl Sized>, vr: *const u32) -> Result<&'a [u32], Status> {
+        self.check(handle)?;
+        slice(&handle.core, self.function, "valueReferences", self.count_name, vr, self.n_value_references)
+    }
+
     fn check<M: Model>(&self, handle: &Handle<M, impl Sized>) -> Result<(), Status> {
         let core = &handle.core;
         check_length(core, self.function, self.count_name, self.n_value_references)?;
@@ -57,16 +65,15 @@ pub unsafe fn get_values<M: Model, X, T: Copy>(
     convert: impl Fn(f64) -> T,
 ) -> Status {
     guarded::<M, X>(instance, call.function, call.allowed, |handle| {
-        if let Err(status) = call.check(handle) {
-            return status;
-        }
+        let vrs = match call.references(handle, vr) {
+            Ok(vrs) => vrs,
+            Err(status) => return status,
+        };
         let core = &mut handle.core;
-        let n = call.n_value_references;
-        let vrs = slice(core, call.function, "valueReferences", call.count_name, vr, n);
-        let out = slice_mut(core, call.function, "values", call.count_name, value, n);
-        let (vrs, out) = match (vrs, out) {
-            (Ok(v), Ok(o)) => (v, o),
-            (Err(s), _) | (_, Err(s)) => return s,
+        let n = vrs.len();
+        let out = match slice_mut(core, call.function, "values", call.count_name, value, n) {
+            Ok(out) => out,
+            Err(status) => return status,
         };
         with_buffer(n, |buffer| {
             let status = core.get(call.function, call.var_type, vrs, buffer);
@@ -90,16 +97,15 @@ pub unsafe fn set_values<M: Model, X, T: Copy>(
     convert: impl Fn(T) -> f64,
 ) -> Status {
     guarded::<M, X>(instance, call.function, call.allowed, |handle| {
-        if let Err(status) = call.check(handle) {
-            return status;
-        }
+        let vrs = match call.references(handle, vr) {
+            Ok(vrs) => vrs,
+            Err(status) => return status,
+        };
         let core = &mut handle.core;
-        let n = call.n_value_references;
-        let vrs = slice(core, call.function, "valueReferences", call.count_name, vr, n);
-        let input = slice(core, call.function, "values", call.count_name, value, n);
-        let (vrs, input) = match (vrs, input) {
-            (Ok(v), Ok(i)) => (v, i),
-            (Err(s), _) | (_, Err(s)) => return s,
+        let n = vrs.len();
+        let input = match slice(core, call.function, "values", call.count_name, value, n) {
+            Ok(input) => input,
+            Err(status) => return status,
         };
         with_buffer(n, |buffer| {
             for (b, &x) in buffer.iter_mut().zip(input) {
