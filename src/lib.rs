@@ -19,4 +19,7 @@ pub mod control;
 pub mod model;
 pub mod models;
 
+pub mod instance;
+
 pub mod fmi2;
+pub mod fmi3;
