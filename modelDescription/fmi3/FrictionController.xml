@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="FrictionController" instantiationToken="{18b62387-2ee0-4d51-056c-c4a0e70d038c}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="FrictionController" instantiationToken="{68561051-4b81-bf38-0d47-cf0571409541}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="true" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -32,6 +32,9 @@
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
     </Unit>
+    <Unit name="N.m/(rad.s)">
+      <BaseUnit kg="1" m="2" s="-3" rad="-1"/>
+    </Unit>
     <Unit name="kg.m2">
       <BaseUnit kg="1" m="2"/>
     </Unit>
@@ -44,7 +47,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="20" stepSize="0.004"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="39" causality="independent" variability="continuous" description="Simulation time" unit="s"/>
+    <Float64 name="time" valueReference="48" causality="independent" variability="continuous" description="Simulation time" unit="s"/>
     <Float64 name="q" valueReference="0" causality="input" variability="continuous" description="Measured position" unit="rad" start="0.0"/>
     <Float64 name="qdot" valueReference="1" causality="input" variability="continuous" description="Measured velocity" unit="rad/s" start="0.0"/>
     <Float64 name="q_ref" valueReference="2" causality="input" variability="continuous" description="External reference position, used when reference = 0" unit="rad" start="0.0"/>
@@ -57,8 +60,8 @@
     <Float64 name="z_hat" valueReference="9" causality="output" variability="discrete" initial="calculated" description="Observer estimate of the bristle deflection z (eqs. 37-38)" unit="rad"/>
     <Float64 name="T_z_hat" valueReference="10" causality="output" variability="discrete" initial="calculated" description="Estimated friction torque Phi(qdot)*z_hat (eq. 20)" unit="N.m"/>
     <Float64 name="T_d_hat" valueReference="11" causality="output" variability="discrete" initial="calculated" description="RFNN estimate of the lumped friction uncertainty (eqs. 21-28)" unit="N.m"/>
-    <Float64 name="U_hat" valueReference="12" causality="output" variability="discrete" initial="calculated" description="Adaptive estimate of the RFNN approximation error (eq. 41)" unit="N.m"/>
-    <Int32 name="mode" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="0 = SMC (eq. 11 without the friction term), 1 = SOB (eq. 20 without T_d_hat), 2 = SOB+RFNR (eq. 34)" start="2"/>
+    <Float64 name="U_hat" valueReference="12" causality="output" variability="discrete" initial="calculated" description="Adaptive estimate of the RFNN approximation error (eq. 41); modes 2 and 5" unit="N.m"/>
+    <Int32 name="mode" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="0 = SMC (eq. 11 without the friction term), 1 = SOB (eq. 20 without T_d_hat), 2 = SOB+RFNR (eq. 34), 3 = SMC + disturbance observer, 4 = PID with velocity and acceleration feedforward, 5 = SOB + friction map learned over the desired velocity" start="2"/>
     <Int32 name="reference" valueReference="14" causality="parameter" variability="fixed" initial="exact" description="0 = external inputs q_ref, qdot_ref, qddot_ref; 1 = paper profile 0.2*(1-exp(-2*pi*0.3*t))*sin(2*pi*0.05*t)" start="1"/>
     <Float64 name="sample_period" valueReference="15" causality="parameter" variability="fixed" initial="exact" description="Controller sampling period (&gt; 0)" unit="s" start="0.004"/>
     <Float64 name="J" valueReference="16" causality="parameter" variability="fixed" initial="exact" description="Nominal inertia used by the controller (&gt; 0)" unit="kg.m2" start="0.246"/>
@@ -84,6 +87,15 @@
     <Int32 name="rfnn_seed" valueReference="36" causality="parameter" variability="fixed" initial="exact" description="Seed of the RFNN initialisation" start="0"/>
     <Int32 name="rfnn_learning_signal" valueReference="37" causality="parameter" variability="fixed" initial="exact" description="Output error delta of the RFNN learning law: 0 = e (gradient of e^2/2, eq. 29), 1 = s; not in the contract v1" start="0"/>
     <Int32 name="computation_delay" valueReference="38" causality="parameter" variability="fixed" initial="exact" description="0 = u at t_k from the inputs set at t_k (direct feedthrough); 1 = u served on [t_k, t_k+1) computed at t_k-1 from the inputs set then, at the plant state predicted one sample ahead: no direct feedthrough, the same trajectory in Gauss-Seidel and Jacobi masters" min="0" max="1" start="0"/>
+    <Float64 name="dob_bandwidth" valueReference="39" causality="parameter" variability="fixed" initial="exact" description="Mode 3: bandwidth of the disturbance observer&apos;s low-pass filter (&gt; 0)" unit="rad/s" start="200.0"/>
+    <Float64 name="pid_kp" valueReference="40" causality="parameter" variability="fixed" initial="exact" description="Mode 4: proportional gain (&gt;= 0); default: triple pole at 87.7 rad/s on the nominal rigid body" unit="N.m/rad" start="5682.0"/>
+    <Float64 name="pid_ki" valueReference="41" causality="parameter" variability="fixed" initial="exact" description="Mode 4: integral gain (&gt;= 0)" unit="N.m/(rad.s)" start="166200.0"/>
+    <Float64 name="pid_kd" valueReference="42" causality="parameter" variability="fixed" initial="exact" description="Mode 4: derivative gain (&gt;= 0)" unit="N.m.s/rad" start="60.0"/>
+    <Float64 name="map_velocity_range" valueReference="43" causality="parameter" variability="fixed" initial="exact" description="Mode 5: desired speed of the friction map&apos;s last node (&gt; 0)" unit="rad/s" start="0.075"/>
+    <Float64 name="map_rate" valueReference="44" causality="parameter" variability="fixed" initial="exact" description="Mode 5: learning rate of the friction map from U_hat (&gt;= 0)" unit="1/s" start="100.0"/>
+    <Float64 name="map_leakage" valueReference="45" causality="parameter" variability="fixed" initial="exact" description="Mode 5: leakage of the friction map&apos;s weights (&gt;= 0)" unit="1/s" start="1.0"/>
+    <Float64 name="T_dob" valueReference="46" causality="output" variability="discrete" initial="calculated" description="Mode 3: disturbance observer estimate of every torque the nominal rigid body misses" unit="N.m"/>
+    <Float64 name="T_map" valueReference="47" causality="output" variability="discrete" initial="calculated" description="Mode 5: learned friction map F_map(qdot_d)" unit="N.m"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="5" dependencies="0 1 2 3 4"/>
@@ -94,6 +106,8 @@
     <Output valueReference="10" dependencies="0 1 2 3"/>
     <Output valueReference="11" dependencies="0 1 2 3"/>
     <Output valueReference="12" dependencies=""/>
+    <Output valueReference="46" dependencies="0 1 2 3"/>
+    <Output valueReference="47" dependencies="3 4"/>
     <InitialUnknown valueReference="5" dependencies="0 1 2 3 4 13 14 16 17 18 19 20 21 22 23 24 25 26 27 29 30 31 36"/>
     <InitialUnknown valueReference="6" dependencies="2 14"/>
     <InitialUnknown valueReference="7" dependencies="0 2 14"/>
@@ -102,5 +116,7 @@
     <InitialUnknown valueReference="10" dependencies="0 1 2 3 14 16 17 18 20 21 22 23 24 27"/>
     <InitialUnknown valueReference="11" dependencies="0 1 2 3 13 14 30 31 36"/>
     <InitialUnknown valueReference="12" dependencies=""/>
+    <InitialUnknown valueReference="46" dependencies="0 1 2 3"/>
+    <InitialUnknown valueReference="47" dependencies="3 4"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="LuGreBallScrew" instantiationToken="{3b281c2d-3b90-e8e7-c7ac-2478658a0475}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="LuGreBallScrew" instantiationToken="{1b8dc112-9b9b-e7f8-c800-b2697ac00ad1}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="LuGreBallScrew" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="true" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -55,7 +55,7 @@
     <Float64 name="qdot0" valueReference="16" causality="parameter" variability="fixed" initial="exact" description="Initial velocity" unit="rad/s" start="0.0"/>
     <Float64 name="z0" valueReference="17" causality="parameter" variability="fixed" initial="exact" description="Initial bristle deflection" unit="rad" start="0.0"/>
     <Int32 name="encoder_counts" valueReference="18" causality="parameter" variability="fixed" initial="exact" description="Encoder counts per revolution, 0 = ideal sensor (&gt;= 0)" start="0"/>
-    <Float64 name="integrator_tolerance" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Local error tolerance of the adaptive Dormand-Prince 5(4) integrator, relative to the state scale (0 &lt; tol &lt;= 1e-3); not in the contract v1" unit="1" start="1e-10"/>
+    <Float64 name="integrator_tolerance" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Local error tolerance of the adaptive integrator (Dormand-Prince 5(4), switching to the L-stable Rosenbrock ROS4 where the bristles are stiff), relative to the state scale (0 &lt; tol &lt;= 1e-3); not in the contract v1" unit="1" start="1e-10"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="2" dependencies=""/>
