@@ -4,6 +4,12 @@
 //! modelDescription/ (FMI 3.0: modelDescription/fmi3/) for reading on the web.
 //! The inert FMUs (benchmark floor, FMI 2.0 only) go to dist/bench/. The copies under
 //! modelDescription/ are rewritten only with `--descriptions` (a test checks they are current).
+//!
+//! Platforms ([`PLATFORMS`]): the host (x86_64 Linux), and cross-built Windows x86_64 (mingw-w64,
+//! runtime linked statically: the DLL imports only Windows system DLLs) and Linux aarch64. A
+//! missing Rust target is added with rustup and a missing linker installed from Debian's
+//! packages; a platform that still cannot be built is left out of the archives with a loud
+//! warning, and the others are packaged. `FRICTIONFMU_PLATFORMS=host` builds the host only.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -33,6 +39,49 @@ fn fmu<M: Model>(crate_name: &'static str, shipped: bool) -> Fmu {
     }
 }
 
+/// A binary platform: how to build for it and where its binary goes in each archive.
+struct Platform {
+    /// Rust target triple; None = the host.
+    target: Option<&'static str>,
+    /// The C linker for the target and the Debian package that has it.
+    linker: Option<(&'static str, &'static str)>,
+    /// binaries/ folder in the FMI 2.0 archive (FMI 2.0 names no ARM folder: FMI 3.0's name
+    /// lets a master on ARM load it by path) and in the FMI 3.0 archive (section 2.5.1.4).
+    fmi2_folder: &'static str,
+    fmi3_folder: &'static str,
+    /// Library file name cargo writes for a crate whose lib name is the identifier, and the
+    /// name the standard wants in the archive.
+    built_name: fn(&str) -> String,
+    shipped_name: fn(&str) -> String,
+}
+
+const PLATFORMS: &[Platform] = &[
+    Platform {
+        target: None,
+        linker: None,
+        fmi2_folder: "linux64",
+        fmi3_folder: "x86_64-linux",
+        built_name: |id| format!("lib{id}.so"),
+        shipped_name: |id| format!("{id}.so"),
+    },
+    Platform {
+        target: Some("x86_64-pc-windows-gnu"),
+        linker: Some(("x86_64-w64-mingw32-gcc", "gcc-mingw-w64-x86-64")),
+        fmi2_folder: "win64",
+        fmi3_folder: "x86_64-windows",
+        built_name: |id| format!("{id}.dll"),
+        shipped_name: |id| format!("{id}.dll"),
+    },
+    Platform {
+        target: Some("aarch64-unknown-linux-gnu"),
+        linker: Some(("aarch64-linux-gnu-gcc", "gcc-aarch64-linux-gnu")),
+        fmi2_folder: "aarch64-linux",
+        fmi3_folder: "aarch64-linux",
+        built_name: |id| format!("lib{id}.so"),
+        shipped_name: |id| format!("{id}.so"),
+    },
+];
+
 fn main() {
     if let Err(message) = run() {
         eprintln!("package: {message}");
@@ -48,36 +97,57 @@ fn run() -> Result<(), String> {
         fmu::<InertController>("inert_controller_fmu", false),
     ];
     let write_descriptions = std::env::args().any(|a| a == "--descriptions");
+    let host_only = std::env::var("FRICTIONFMU_PLATFORMS").is_ok_and(|v| v == "host");
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut build = Command::new(cargo);
-    build.current_dir(&root).args(["build", "--release", "--lib"]);
-    for f in &fmus {
-        build.args(["-p", f.crate_name]);
-    }
-    let status = build.status().map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !status.success() {
-        return Err(format!("cargo build failed ({status})"));
-    }
-    // The binaries sit next to this program: target/release/.
+    // The binaries sit next to this program: target/release/; cross builds in target/<triple>/release/.
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let release_dir = exe.parent().ok_or("no target directory")?;
-    for f in &fmus {
-        let library = release_dir.join(format!("lib{}.so", f.identifier));
-        let dist = if f.shipped { root.join("dist") } else { root.join("dist").join("bench") };
-        std::fs::create_dir_all(&dist).map_err(|e| format!("{}: {e}", dist.display()))?;
-        let binary = std::fs::read(&library).map_err(|e| format!("{}: {e}", library.display()))?;
-        let mut archives = vec![(dist, f.model_description, "linux64")];
-        if f.shipped {
-            // FMI 3.0 names platforms by architecture and OS (section 2.5.1.4).
-            archives.push((root.join("dist").join("fmi3"), f.model_description_fmi3, "x86_64-linux"));
+    let release_dir = exe.parent().ok_or("no target directory")?.to_path_buf();
+    let target_dir = release_dir.parent().ok_or("no target directory")?.to_path_buf();
+    let mut built = Vec::new();
+    for platform in PLATFORMS.iter().filter(|p| !host_only || p.target.is_none()) {
+        let crates: Vec<&str> =
+            fmus.iter().filter(|f| f.shipped || platform.target.is_none()).map(|f| f.crate_name).collect();
+        match build(&root, platform, &crates) {
+            Ok(()) => built.push(platform),
+            // The host build must work; a foreign platform may be missing (said loudly).
+            Err(why) if platform.target.is_some() => eprintln!(
+                "package: WARNING: no {} / {} binaries in the archives: {why}",
+                platform.fmi2_folder, platform.fmi3_folder
+            ),
+            Err(why) => return Err(why),
         }
-        for (directory, description, platform) in archives {
+    }
+    for f in &fmus {
+        let dist = if f.shipped { root.join("dist") } else { root.join("dist").join("bench") };
+        let mut binaries = Vec::new();
+        for platform in built.iter().filter(|p| f.shipped || p.target.is_none()) {
+            let directory = platform.target.map_or(release_dir.clone(), |t| target_dir.join(t).join("release"));
+            let library = directory.join((platform.built_name)(f.identifier));
+            let binary = std::fs::read(&library).map_err(|e| format!("{}: {e}", library.display()))?;
+            binaries.push((platform, binary));
+        }
+        let mut archives = vec![(dist, f.model_description, false)];
+        if f.shipped {
+            archives.push((root.join("dist").join("fmi3"), f.model_description_fmi3, true));
+        }
+        for (directory, description, fmi3) in archives {
             std::fs::create_dir_all(&directory).map_err(|e| format!("{}: {e}", directory.display()))?;
             let path = directory.join(format!("{}.fmu", f.identifier));
-            let binary_path = format!("binaries/{platform}/{}.so", f.identifier);
-            write_fmu(&path, description, &binary_path, &binary)?;
-            println!("wrote {} ({} bytes)", path.display(), std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0));
+            let entries: Vec<(String, &[u8])> = binaries
+                .iter()
+                .map(|(p, binary)| {
+                    let folder = if fmi3 { p.fmi3_folder } else { p.fmi2_folder };
+                    (format!("binaries/{folder}/{}", (p.shipped_name)(f.identifier)), binary.as_slice())
+                })
+                .collect();
+            write_fmu(&path, description, &entries)?;
+            let folders: Vec<&str> = binaries.iter().map(|(p, _)| if fmi3 { p.fmi3_folder } else { p.fmi2_folder }).collect();
+            println!(
+                "wrote {} ({} bytes; {})",
+                path.display(),
+                std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0),
+                folders.join(", ")
+            );
         }
         if f.shipped && write_descriptions {
             write_description(&root.join("modelDescription"), f.identifier, f.model_description)?;
@@ -93,15 +163,67 @@ fn write_description(directory: &Path, identifier: &str, description: &str) -> R
     std::fs::write(&copy, description).map_err(|e| format!("{}: {e}", copy.display()))
 }
 
-fn write_fmu(path: &Path, model_description: &str, binary_path: &str, binary: &[u8]) -> Result<(), String> {
+/// Builds the cdylib crates for one platform, installing its Rust target and linker if missing.
+fn build(root: &Path, platform: &Platform, crates: &[&str]) -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut command = Command::new(cargo);
+    command.current_dir(root).args(["build", "--release", "--lib"]);
+    if let Some(target) = platform.target {
+        ensure_rust_target(target)?;
+        let (linker, package) = platform.linker.ok_or("no linker configured")?;
+        ensure_linker(linker, package)?;
+        let variable = format!("CARGO_TARGET_{}_LINKER", target.to_uppercase().replace('-', "_"));
+        command.args(["--target", target]).env(variable, linker);
+        println!("package: building {target} ...");
+    }
+    for name in crates {
+        command.args(["-p", name]);
+    }
+    let status = command.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("cargo build failed ({status})")) }
+}
+
+fn ensure_rust_target(target: &str) -> Result<(), String> {
+    let installed = Command::new("rustup").args(["target", "list", "--installed"]).output();
+    match installed {
+        Ok(out) if String::from_utf8_lossy(&out.stdout).lines().any(|l| l.trim() == target) => Ok(()),
+        Ok(_) => {
+            let added = Command::new("rustup").args(["target", "add", target]).status();
+            match added {
+                Ok(s) if s.success() => Ok(()),
+                _ => Err(format!("the Rust target {target} is not installed and `rustup target add {target}` failed")),
+            }
+        }
+        Err(e) => Err(format!("rustup is not available to check the Rust target {target}: {e}")),
+    }
+}
+
+fn ensure_linker(linker: &str, package: &str) -> Result<(), String> {
+    let found = |name: &str| Command::new("sh").args(["-c", &format!("command -v {name}")]).output().is_ok_and(|o| o.status.success());
+    if found(linker) {
+        return Ok(());
+    }
+    println!("package: installing {package} (the linker {linker}) ...");
+    let sudo = if Command::new("id").arg("-u").output().is_ok_and(|o| o.stdout.starts_with(b"0")) { "" } else { "sudo " };
+    let script = format!(
+        "export DEBIAN_FRONTEND=noninteractive; {sudo}apt-get update -qq && {sudo}apt-get install -y -qq --no-install-recommends {package}"
+    );
+    let installed = Command::new("sh").args(["-c", &script]).output();
+    if found(linker) {
+        Ok(())
+    } else {
+        let detail = installed.map(|o| String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("").to_string()).unwrap_or_else(|e| e.to_string());
+        Err(format!("the linker {linker} is missing and installing the Debian package {package} failed ({detail})"))
+    }
+}
+
+fn write_fmu(path: &Path, model_description: &str, binaries: &[(String, &[u8])]) -> Result<(), String> {
     let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let entries: [(String, &[u8]); 2] = [
-        ("modelDescription.xml".into(), model_description.as_bytes()),
-        // Forward slashes, as the FMI standard requires of zip paths.
-        (binary_path.to_string(), binary),
-    ];
+    // Forward slashes, as the FMI standard requires of zip paths.
+    let entries = std::iter::once(("modelDescription.xml".to_string(), model_description.as_bytes()))
+        .chain(binaries.iter().map(|(name, bytes)| (name.clone(), *bytes)));
     for (name, bytes) in entries {
         zip.start_file(name.as_str(), options).map_err(|e| format!("{name}: {e}"))?;
         zip.write_all(bytes).map_err(|e| format!("{name}: {e}"))?;
