@@ -1,14 +1,23 @@
 #!/usr/bin/env bash
-# System packages the tests need, installed with apt-get when missing (idempotent, quiet).
+# System packages the tests need (and the cross linkers of the package command), installed with apt-get when missing (idempotent, quiet).
 #   libclang-dev: bindgen of the `fmi` dev-dependency (tests/rust_master.rs) loads libclang.so.
 #   valgrind:     scripts/valgrind.sh.
 #   gcc:          scripts/valgrind.sh compiles scripts/valgrind_loop.c.
+#   gcc-mingw-w64-x86-64, gcc-aarch64-linux-gnu, libc6-dev-arm64-cross: the package command links
+#                 the Windows and ARM binaries with them (it would install them itself too), and
+#                 python_tests/test_foreign_binaries.py cross-compiles its C master;
+#   wine64, qemu-user: that test runs the foreign binaries.
 # Runs as root (CI, developer machines); with another user it tries sudo.
 set -euo pipefail
 need=()
 dpkg-query -W -f='${Status}' libclang-dev 2>/dev/null | grep -q "ok installed" || need+=(libclang-dev)
 command -v valgrind >/dev/null 2>&1 || need+=(valgrind)
 command -v gcc >/dev/null 2>&1 || need+=(gcc)
+command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 || need+=(gcc-mingw-w64-x86-64)
+command -v aarch64-linux-gnu-gcc >/dev/null 2>&1 || need+=(gcc-aarch64-linux-gnu)
+[ -d /usr/aarch64-linux-gnu/include ] || need+=(libc6-dev-arm64-cross)
+{ command -v wine64 >/dev/null 2>&1 || [ -x /usr/lib/wine/wine64 ]; } || need+=(wine64)
+command -v qemu-aarch64 >/dev/null 2>&1 || need+=(qemu-user)
 if [ ${#need[@]} -gt 0 ]; then
     sudo=""
     [ "$(id -u)" -eq 0 ] || sudo="sudo"
