@@ -12,10 +12,19 @@
 //! target/rust_master/mode{M}_case{C}.csv (same columns, same order as cosim.closed_loop), which
 //! python_tests/test_rust_master.py compares with the fmpy master. Run with `--nocapture` for the
 //! table of figures.
+//!
+//! The same loop runs over the FMI 3.0 archives dist/fmi3/*.fmu through the crate's `fmi3`
+//! module (fmi3InstantiateCoSimulation without event mode, fmi3EnterInitializationMode with the
+//! stop time, Float64 / Int32 access, fmi3DoStep with its out-arguments checked); its traces must
+//! equal the FMI 2.0 ones bit for bit (test `fmi3_traces_equal_fmi2_bit_for_bit`).
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::{Fmi2ModelDescription, ScalarVariableElement};
+use fmi::fmi3::import::Fmi3Import;
+use fmi::fmi3::instance::InstanceCS as Instance3CS;
+use fmi::fmi3::schema::{Fmi3ModelDescription, VariableType};
+use fmi::fmi3::{CoSimulation as _, Common as _, Fmi3Model as _, GetSet as _};
 use fmi::traits::FmiImport;
 use std::collections::HashMap;
 use std::io::Write;
@@ -41,7 +50,15 @@ fn root() -> PathBuf {
 }
 
 fn fmu_path(name: &str) -> PathBuf {
-    let path = root().join("dist").join(format!("{name}.fmu"));
+    archive_path(&root().join("dist").join(format!("{name}.fmu")))
+}
+
+fn fmu3_path(name: &str) -> PathBuf {
+    archive_path(&root().join("dist").join("fmi3").join(format!("{name}.fmu")))
+}
+
+fn archive_path(path: &Path) -> PathBuf {
+    let path = path.to_path_buf();
     assert!(
         path.is_file(),
         "{} is missing: build the FMUs first with `cargo run --release --quiet --bin package` \
@@ -97,10 +114,6 @@ impl Slave {
         self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}")).0
     }
 
-    fn vrs(&self, names: &[&str]) -> Vec<u32> {
-        names.iter().map(|n| self.vr(n)).collect()
-    }
-
     fn set(&mut self, name: &str, value: Value) {
         let (vr, integer) = *self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}"));
         match (value, integer) {
@@ -131,6 +144,174 @@ impl Drop for Slave {
     }
 }
 
+/// One co-simulation instance of a packaged FMI 3.0 archive, addressed by variable name: the
+/// same calls as [`Slave`] with the FMI 3.0 functions (no event mode, so Step Mode right after
+/// fmi3ExitInitializationMode).
+struct Slave3 {
+    // Field order as in Slave: fmi3FreeInstance before the extracted directory goes.
+    instance: Instance3CS,
+    vrs: HashMap<String, (u32, bool)>, // name -> (value reference, is Int32)
+    time: f64,
+    _import: Fmi3Import,
+}
+
+/// The error of fmi 0.8.0 (fmi-schema 0.8.0) on our FMI 3.0 descriptions: its `FmiFloat64`
+/// (macro `impl_float_type` in fmi-schema/src/fmi3/variable/mod.rs) is parsed with
+/// `strict(unknown_attribute)` and has no `unit` field (nor quantity, displayUnit,
+/// relativeQuantity, unbounded, nominal), although fmi3Variable.xsd gives Float32/Float64 the
+/// attribute groups fmi3RealBaseAttributes (quantity, unit, displayUnit, relativeQuantity,
+/// unbounded) and nominal. Not fixed upstream either (rust-fmi main of 2026-04).
+const CRATE_UNIT_LIMITATION: &str = "unknown field \"unit\" in element \"FmiFloat64\"";
+
+/// The description with every ` unit="..."` attribute removed (nothing else changes: the
+/// instantiationToken is an attribute of the root and stays).
+fn without_unit_attributes(xml: &str) -> String {
+    let mut out = String::with_capacity(xml.len());
+    let mut rest = xml;
+    while let Some(i) = rest.find(" unit=\"") {
+        out.push_str(&rest[..i]);
+        let after = &rest[i + 7..];
+        let end = after.find('"').expect("unterminated unit attribute");
+        rest = &after[end + 1..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The crate's import of an FMI 3.0 archive: as shipped if the crate parses its description,
+/// otherwise (only for [`CRATE_UNIT_LIMITATION`]) an in-memory copy of the archive whose
+/// modelDescription.xml has no unit attributes -- the binary is the same bytes. Returns the
+/// import and whether the copy was needed.
+fn import3(fmu: &Path) -> (Fmi3Import, bool) {
+    match fmi::import::from_path::<Fmi3Import>(fmu) {
+        Ok(import) => (import, false),
+        Err(e) if e.to_string().contains(CRATE_UNIT_LIMITATION) => {
+            use std::io::{Cursor, Read};
+            let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+            let mut copy = zip::ZipWriter::new(Cursor::new(Vec::new()));
+            let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+            for i in 0..archive.len() {
+                let mut entry = archive.by_index(i).unwrap();
+                let name = entry.name().to_string();
+                let mut bytes = Vec::new();
+                entry.read_to_end(&mut bytes).unwrap();
+                if name == "modelDescription.xml" {
+                    bytes = without_unit_attributes(std::str::from_utf8(&bytes).unwrap()).into_bytes();
+                }
+                if name.ends_with('/') {
+                    copy.add_directory(name, options).unwrap();
+                } else {
+                    copy.start_file(name, options).unwrap();
+                    copy.write_all(&bytes).unwrap();
+                }
+            }
+            let mut cursor = copy.finish().unwrap();
+            cursor.set_position(0);
+            let import = fmi::import::new(cursor)
+                .unwrap_or_else(|e| panic!("cannot import {} even without unit attributes: {e}", fmu.display()));
+            (import, true)
+        }
+        Err(e) => panic!("cannot import {}: {e}", fmu.display()),
+    }
+}
+
+impl Slave3 {
+    fn new(fmu: &Path, name: &str, start_values: &[(&str, Value)], stop_time: f64) -> Self {
+        let (import, _) = import3(fmu);
+        let md: &Fmi3ModelDescription = import.model_description();
+        let vrs = md
+            .model_variables
+            .iter_abstract()
+            .map(|v| (v.name().to_string(), (v.value_reference(), v.data_type() == VariableType::FmiInt32)))
+            .collect::<HashMap<_, _>>();
+        // visible, loggingOn, eventModeUsed, earlyReturnAllowed all false; no intermediate variables.
+        let mut instance = import
+            .instantiate_cs(name, false, false, false, false, &[])
+            .unwrap_or_else(|e| panic!("cannot instantiate {}: {e}", fmu.display()));
+        instance.enter_initialization_mode(None, 0.0, Some(stop_time)).expect("fmi3EnterInitializationMode");
+        let mut slave = Slave3 { instance, vrs, time: 0.0, _import: import };
+        for &(key, value) in start_values {
+            slave.set(key, value);
+        }
+        slave.instance.exit_initialization_mode().expect("fmi3ExitInitializationMode");
+        slave
+    }
+
+    fn set(&mut self, name: &str, value: Value) {
+        let (vr, integer) = *self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}"));
+        match (value, integer) {
+            (Value::Integer(i), true) => self.instance.set_int32(&[vr], &[i]).map(|_| ()),
+            (Value::Real(x), false) => self.instance.set_float64(&[vr], &[x]).map(|_| ()),
+            (Value::Integer(i), false) => self.instance.set_float64(&[vr], &[i as f64]).map(|_| ()),
+            (Value::Real(x), true) => self.instance.set_int32(&[vr], &[x as i32]).map(|_| ()),
+        }
+        .unwrap_or_else(|e| panic!("set {name}: {e:?}"));
+    }
+}
+
+impl Drop for Slave3 {
+    fn drop(&mut self) {
+        let _ = self.instance.terminate();
+    }
+}
+
+/// What the closed loop needs of a slave, FMI 2.0 or FMI 3.0.
+trait Cosim: Sized {
+    fn create(fmu_name: &str, name: &str, start_values: &[(&str, Value)], stop_time: f64) -> Self;
+    fn value_reference(&self, name: &str) -> u32;
+    fn get(&mut self, vrs: &[u32], values: &mut [f64]);
+    fn put(&mut self, vrs: &[u32], values: &[f64]);
+    fn step(&mut self, t: f64, h: f64);
+    fn references(&self, names: &[&str]) -> Vec<u32> {
+        names.iter().map(|n| self.value_reference(n)).collect()
+    }
+}
+
+impl Cosim for Slave {
+    fn create(fmu_name: &str, name: &str, start_values: &[(&str, Value)], stop_time: f64) -> Self {
+        Slave::new(&fmu_path(fmu_name), name, start_values, stop_time)
+    }
+    fn value_reference(&self, name: &str) -> u32 {
+        self.vr(name)
+    }
+    fn get(&mut self, vrs: &[u32], values: &mut [f64]) {
+        self.get_reals(vrs, values)
+    }
+    fn put(&mut self, vrs: &[u32], values: &[f64]) {
+        self.set_reals(vrs, values)
+    }
+    fn step(&mut self, t: f64, h: f64) {
+        self.do_step(t, h)
+    }
+}
+
+impl Cosim for Slave3 {
+    fn create(fmu_name: &str, name: &str, start_values: &[(&str, Value)], stop_time: f64) -> Self {
+        Slave3::new(&fmu3_path(fmu_name), name, start_values, stop_time)
+    }
+    fn value_reference(&self, name: &str) -> u32 {
+        self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}")).0
+    }
+    fn get(&mut self, vrs: &[u32], values: &mut [f64]) {
+        self.instance.get_float64(vrs, values).expect("fmi3GetFloat64");
+    }
+    fn put(&mut self, vrs: &[u32], values: &[f64]) {
+        self.instance.set_float64(vrs, values).expect("fmi3SetFloat64");
+    }
+    fn step(&mut self, t: f64, h: f64) {
+        // The out-arguments start at the wrong answer: the FMU must write every one.
+        let (mut event, mut terminate, mut early, mut last) = (true, true, true, f64::NAN);
+        self.instance
+            .do_step(t, h, true, &mut event, &mut terminate, &mut early, &mut last)
+            .expect("fmi3DoStep");
+        assert!(!event && !terminate && !early, "fmi3DoStep at t = {t}: eventHandlingNeeded {event}, \
+                 terminateSimulation {terminate}, earlyReturn {early}");
+        assert_eq!(last, t + h, "fmi3DoStep at t = {t}: lastSuccessfulTime");
+        assert!(last > self.time);
+        self.time = last;
+    }
+}
+
 /// The traces of one run: time, the plant outputs, the controller outputs (cosim's columns).
 struct Run {
     columns: Vec<String>,
@@ -157,23 +338,18 @@ impl Run {
     }
 }
 
-fn closed_loop(mode: i32, case: u8, stop: f64, step: f64) -> Run {
+fn closed_loop_over<S: Cosim>(mode: i32, case: u8, stop: f64, step: f64) -> Run {
     let plant_values: Vec<(&str, Value)> = match case {
         1 => vec![],
         2 => CASE2_DOUBLED.iter().map(|&(k, v)| (k, Value::Real(2.0 * v))).collect(),
         _ => panic!("case must be 1 or 2"),
     };
-    let mut plant = Slave::new(&fmu_path("LuGreBallScrew"), "plant", &plant_values, stop);
-    let mut ctrl = Slave::new(
-        &fmu_path("FrictionController"),
-        "controller",
-        &[("mode", Value::Integer(mode))],
-        stop,
-    );
-    let plant_out = plant.vrs(&PLANT_OUTPUTS);
-    let ctrl_out = ctrl.vrs(&CONTROLLER_OUTPUTS);
-    let ctrl_in = ctrl.vrs(&["q", "qdot"]);
-    let plant_in = plant.vrs(&["u"]);
+    let mut plant = S::create("LuGreBallScrew", "plant", &plant_values, stop);
+    let mut ctrl = S::create("FrictionController", "controller", &[("mode", Value::Integer(mode))], stop);
+    let plant_out = plant.references(&PLANT_OUTPUTS);
+    let ctrl_out = ctrl.references(&CONTROLLER_OUTPUTS);
+    let ctrl_in = ctrl.references(&["q", "qdot"]);
+    let plant_in = plant.references(&["u"]);
     let (iq, iqd, iu) = (0, 1, 0);
     let n = (stop / step + 1e-9).floor() as usize;
     let mut y = [0.0; PLANT_OUTPUTS.len()];
@@ -181,18 +357,18 @@ fn closed_loop(mode: i32, case: u8, stop: f64, step: f64) -> Run {
     let mut rows = Vec::with_capacity(n + 1);
     for k in 0..=n {
         let t = k as f64 * step;
-        plant.get_reals(&plant_out, &mut y);
-        ctrl.set_reals(&ctrl_in, &[y[iq], y[iqd]]);
-        ctrl.get_reals(&ctrl_out, &mut c);
-        plant.set_reals(&plant_in, &[c[iu]]);
+        plant.get(&plant_out, &mut y);
+        ctrl.put(&ctrl_in, &[y[iq], y[iqd]]);
+        ctrl.get(&ctrl_out, &mut c);
+        plant.put(&plant_in, &[c[iu]]);
         let mut row = Vec::with_capacity(1 + y.len() + c.len());
         row.push(t);
         row.extend_from_slice(&y);
         row.extend_from_slice(&c);
         rows.push(row);
         if k < n {
-            ctrl.do_step(t, step);
-            plant.do_step(t, step);
+            ctrl.step(t, step);
+            plant.step(t, step);
         }
     }
     let mut columns = vec!["time".to_string()];
@@ -205,31 +381,38 @@ fn csv_path(mode: i32, case: u8) -> PathBuf {
     root().join("target").join("rust_master").join(format!("mode{mode}_case{case}.csv"))
 }
 
-/// The six runs, computed once for all tests of this file, on two threads.
+/// The six runs (modes 0-2 x cases 1, 2) of one slave kind, on two threads.
+fn six_runs<S: Cosim>() -> HashMap<(i32, u8), Run> {
+    let keys: Vec<(i32, u8)> = [1u8, 2].iter().flat_map(|&c| MODES.iter().map(move |&(m, _)| (m, c))).collect();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = keys
+            .chunks(keys.len().div_ceil(2))
+            .map(|chunk| {
+                s.spawn(move || {
+                    chunk.iter().map(|&(m, c)| ((m, c), closed_loop_over::<S>(m, c, STOP, STEP))).collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().expect("closed loop panicked")).collect()
+    })
+}
+
+/// The six FMI 2.0 runs, computed once for all tests of this file.
 fn runs() -> &'static HashMap<(i32, u8), Run> {
     static RUNS: OnceLock<HashMap<(i32, u8), Run>> = OnceLock::new();
     RUNS.get_or_init(|| {
-        let keys: Vec<(i32, u8)> =
-            [1u8, 2].iter().flat_map(|&c| MODES.iter().map(move |&(m, _)| (m, c))).collect();
-        let runs: HashMap<(i32, u8), Run> = std::thread::scope(|s| {
-            let handles: Vec<_> = keys
-                .chunks(keys.len().div_ceil(2))
-                .map(|chunk| {
-                    s.spawn(move || {
-                        chunk
-                            .iter()
-                            .map(|&(m, c)| ((m, c), closed_loop(m, c, STOP, STEP)))
-                            .collect::<Vec<_>>()
-                    })
-                })
-                .collect();
-            handles.into_iter().flat_map(|h| h.join().expect("closed loop panicked")).collect()
-        });
+        let runs = six_runs::<Slave>();
         for (&(m, c), run) in &runs {
             run.write_csv(&csv_path(m, c));
         }
         runs
     })
+}
+
+/// The same six runs over the FMI 3.0 archives.
+fn runs3() -> &'static HashMap<(i32, u8), Run> {
+    static RUNS: OnceLock<HashMap<(i32, u8), Run>> = OnceLock::new();
+    RUNS.get_or_init(six_runs::<Slave3>)
 }
 
 fn rms(x: &[f64]) -> f64 {
@@ -326,5 +509,59 @@ fn no_chattering_at_defaults() {
     for (&(mode, case), r) in runs() {
         let du = max_du_after(r, 1.0);
         assert!(du < 0.05, "{} case {case}: max |du| after 1 s = {du:e}", mode_name(mode));
+    }
+}
+
+/// The FMI 3.0 archives through the crate's fmi3 module: the same traces as the FMI 2.0 archives
+/// through its fmi2 module, bit for bit, in every mode and case (one core under both APIs), and
+/// the FMI 2.0 traces are those that python_tests/test_rust_master.py compares with fmpy.
+#[test]
+fn fmi3_traces_equal_fmi2_bit_for_bit() {
+    let (runs2, runs3) = (runs(), runs3());
+    assert_eq!(runs3.len(), 6);
+    for (key, r2) in runs2 {
+        let r3 = &runs3[key];
+        assert_eq!(r3.columns, r2.columns);
+        assert_eq!(r3.rows.len(), r2.rows.len(), "mode {} case {}", key.0, key.1);
+        for (k, (a, b)) in r2.rows.iter().zip(&r3.rows).enumerate() {
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                assert!(
+                    x.to_bits() == y.to_bits(),
+                    "mode {} case {}: {} at row {k} (t = {}): FMI 2.0 {x:e}, FMI 3.0 {y:e}",
+                    key.0,
+                    key.1,
+                    r2.columns[i],
+                    a[0]
+                );
+            }
+        }
+    }
+    println!("FMI 3.0 (fmi crate, fmi3 module): 6 runs x {} rows equal to FMI 2.0 bit for bit", runs2[&(2, 1)].rows.len());
+}
+
+/// What the crate makes of the FMI 3.0 archives as shipped: it parses them, or it fails with
+/// exactly the unit limitation described at [`CRATE_UNIT_LIMITATION`] (then the loop above runs
+/// over a copy without unit attributes, same binary). Any other import error fails here.
+#[test]
+fn fmi3_crate_import_as_shipped() {
+    for name in ["LuGreBallScrew", "FrictionController"] {
+        let path = fmu3_path(name);
+        match fmi::import::from_path::<Fmi3Import>(&path) {
+            Ok(import) => {
+                let md = import.model_description();
+                assert_eq!(md.fmi_version, "3.0");
+                println!("{name}: fmi crate parses dist/fmi3/{name}.fmu as shipped");
+            }
+            Err(e) => {
+                let text = e.to_string();
+                assert!(text.contains(CRATE_UNIT_LIMITATION), "{name}: unexpected import error: {text}");
+                println!("{name}: fmi 0.8.0 rejects the description as shipped ({text}); the loop uses a copy without unit attributes");
+                let (import, stripped) = import3(&path);
+                assert!(stripped);
+                // The copy's description parses and declares the same variables as the FMU's.
+                let vars = import.model_description().model_variables.len();
+                assert_eq!(vars, if name == "LuGreBallScrew" { 21 } else { 49 });
+            }
+        }
     }
 }
