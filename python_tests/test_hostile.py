@@ -1,4 +1,6 @@
-"""Hostile-caller tests of both FMUs (dist/LuGreBallScrew.fmu, dist/FrictionController.fmu).
+"""Hostile-caller tests of both FMUs (dist/LuGreBallScrew.fmu, dist/FrictionController.fmu) and
+of their FMI 3.0 archives (dist/fmi3/*.fmu; probes with model keys plant3, ctrl3: hostile/probes3.py
+against hostile/table3.py, the FMI 3.0 Co-Simulation state table).
 
 Every probe runs in a subprocess (python_tests/hostile/probe.py), many per process, risky ones
 alone, so that a segfault, abort or hang is a test failure instead of killing pytest. Expected
@@ -27,8 +29,9 @@ ISOLATED_TIMEOUT = 60  # generous: a hang still fails, a slow CI machine does no
 @pytest.fixture(scope="session")
 def fmu_root(tmp_path_factory):
     for ident in fmi.MODELS.values():
-        if not (fmi.DIST / f"{ident}.fmu").is_file():
-            pytest.fail(f"dist/{ident}.fmu missing: cd /work/main && cargo run --release --bin package", pytrace=False)
+        for archive in (fmi.DIST / f"{ident}.fmu", fmi.DIST / "fmi3" / f"{ident}.fmu"):
+            if not archive.is_file():
+                pytest.fail(f"{archive} missing: cd /work/main && cargo run --release --bin package", pytrace=False)
     return fmi.extract_all(tmp_path_factory.mktemp("hostile_fmus"))
 
 

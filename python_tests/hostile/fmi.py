@@ -79,14 +79,23 @@ COMPONENT_FUNCTIONS = [n for n in SIGNATURES if n not in ("fmi2GetTypesPlatform"
 
 
 def extract_all(dest=None):
-    """Unzip both FMUs of dist/ into dest (a fresh temporary directory by default); returns dest."""
+    """Unzip both FMUs of dist/ into dest (a fresh temporary directory by default) and both FMI 3.0
+    archives of dist/fmi3/ into dest/fmi3 (for fmi3.py); returns dest."""
     dest = pathlib.Path(dest or tempfile.mkdtemp(prefix="hostile_fmu_"))
     for key, ident in MODELS.items():
-        target = dest / ident
-        target.mkdir(parents=True, exist_ok=True)
-        with zipfile.ZipFile(DIST / f"{ident}.fmu") as z:
-            z.extractall(target)
+        for archive, target in ((DIST / f"{ident}.fmu", dest / ident), (DIST / "fmi3" / f"{ident}.fmu", dest / "fmi3" / ident)):
+            target.mkdir(parents=True, exist_ok=True)
+            with zipfile.ZipFile(archive) as z:
+                z.extractall(target)
     return dest
+
+
+def load(root, key):
+    """The FMU of a probe's model key: fmi.Fmu for "plant"/"ctrl", fmi3.Fmu3 for "plant3"/"ctrl3"."""
+    if key.endswith("3"):
+        from . import fmi3
+        return fmi3.Fmu3(root, key)
+    return Fmu(root, key)
 
 
 class Fmu:

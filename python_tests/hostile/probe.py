@@ -25,7 +25,7 @@ def main(argv):
         sys.stderr.flush()
         t0 = time.perf_counter()
         if p.model not in fmus:
-            fmus[p.model] = fmi.Fmu(root, p.model)
+            fmus[p.model] = fmi.load(root, p.model)
         ctx = probes.Ctx(fmus[p.model], root)
         try:
             p.fn(ctx)

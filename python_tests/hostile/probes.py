@@ -1865,3 +1865,7 @@ def extreme_initial_state(ctx):
             else:
                 ctx.status(inst, st, {OK, WARNING}, what + ": doStep")
             inst.free()
+
+
+# The FMI 3.0 probes (model keys plant3, ctrl3) register themselves in PROBES.
+from . import probes3  # noqa: E402,F401
