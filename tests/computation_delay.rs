@@ -186,3 +186,19 @@ fn beta_windows() {
         }
     }
 }
+
+#[test]
+fn a_first_interval_without_the_command_does_not_upset_the_delayed_loop() {
+    // An SSP engine (fmpy's) feeds the plant u = 0 on [t_0, t_1) instead of the first command.
+    let params = ControllerParams::default();
+    let h = params.sample_period;
+    let mut ctrl = FrictionController::new(params).unwrap();
+    let mut delay = ComputationDelay::new(&ctrl, 0.0, 0.0, 0.0, &NONE);
+    let run = run_loop(&case(1), h, 20.0, |s| {
+        let acting = *delay.command();
+        delay.sample(&mut ctrl, s.t, s.t + h, s.state[0], s.state[1], &NONE).unwrap();
+        (if s.t == 0.0 { 0.0 } else { acting.u }, acting)
+    });
+    println!("first interval at u = 0: RMS e {:.3e}, max du after 1 s {:.2e}, u {:?}", run.rms_e(0.0), run.max_du(1.0), &run.torque[..8]);
+    assert!(run.max_du(1.0) < 0.05);
+}

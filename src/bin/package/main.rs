@@ -11,6 +11,8 @@
 //! packages; a platform that still cannot be built is left out of the archives with a loud
 //! warning, and the others are packaged. `FRICTIONFMU_PLATFORMS=host` builds the host only.
 
+mod ssp;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -154,6 +156,30 @@ fn run() -> Result<(), String> {
             write_description(&root.join("modelDescription").join("fmi3"), f.identifier, f.model_description_fmi3)?;
         }
     }
+    write_ssp(&root.join("dist"))
+}
+
+/// dist/BallScrewServo.ssp from the FMI 2.0 archives just written ([`ssp`]).
+fn write_ssp(dist: &Path) -> Result<(), String> {
+    use frictionfmu::models::{friction_controller, lugre_ball_screw};
+    let components = [
+        ssp::Component { name: "plant", identifier: "LuGreBallScrew", variables: lugre_ball_screw::VARIABLES },
+        ssp::Component { name: "ctrl", identifier: "FrictionController", variables: friction_controller::VARIABLES },
+    ];
+    let documents = ssp::documents(&components);
+    let mut fmus = Vec::new();
+    for c in &components {
+        let path = dist.join(format!("{}.fmu", c.identifier));
+        fmus.push((format!("resources/{}.fmu", c.identifier), std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?));
+    }
+    let entries: Vec<(String, &[u8])> = documents
+        .iter()
+        .map(|(name, text)| (name.clone(), text.as_bytes()))
+        .chain(fmus.iter().map(|(name, bytes)| (name.clone(), bytes.as_slice())))
+        .collect();
+    let path = dist.join("BallScrewServo.ssp");
+    write_zip(&path, &entries)?;
+    println!("wrote {} ({} bytes)", path.display(), std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0));
     Ok(())
 }
 
@@ -218,12 +244,17 @@ fn ensure_linker(linker: &str, package: &str) -> Result<(), String> {
 }
 
 fn write_fmu(path: &Path, model_description: &str, binaries: &[(String, &[u8])]) -> Result<(), String> {
+    let entries: Vec<(String, &[u8])> = std::iter::once(("modelDescription.xml".to_string(), model_description.as_bytes()))
+        .chain(binaries.iter().map(|(name, bytes)| (name.clone(), *bytes)))
+        .collect();
+    write_zip(path, &entries)
+}
+
+/// A zip archive of `entries` (paths with forward slashes, as FMI and SSP require).
+fn write_zip(path: &Path, entries: &[(String, &[u8])]) -> Result<(), String> {
     let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    // Forward slashes, as the FMI standard requires of zip paths.
-    let entries = std::iter::once(("modelDescription.xml".to_string(), model_description.as_bytes()))
-        .chain(binaries.iter().map(|(name, bytes)| (name.clone(), *bytes)));
     for (name, bytes) in entries {
         zip.start_file(name.as_str(), options).map_err(|e| format!("{name}: {e}"))?;
         zip.write_all(bytes).map_err(|e| format!("{name}: {e}"))?;
