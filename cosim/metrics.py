@@ -51,7 +51,7 @@ def peak_du(u) -> float:
     """Largest change of u between two consecutive samples, max_k |u[k+1] - u[k]|.
 
     With the communication step equal to the controller's sample period this is the
-    largest change per controller sample (the chattering indicator of PAPER_NOTES:
+    largest change per controller sample (the chattering indicator of docs/paper-notes.md:
     below about 0.05 N.m at the defaults, near 2*u_max when the loop chatters).
     0 for a trace of fewer than two samples.
     """

@@ -46,7 +46,7 @@ def test_case1_observer_beats_smc_by_100x(runs):
     smc = rms(runs[(0, 1)]["ctrl.e"])
     assert smc > 100 * rms(runs[(1, 1)]["ctrl.e"])
     assert smc > 100 * rms(runs[(2, 1)]["ctrl.e"])
-    # SMC leaves a visible error (PAPER_NOTES: about 1e-3 rad peak).
+    # SMC leaves a visible error (docs/paper-notes.md: about 1e-3 rad peak).
     assert np.abs(runs[(0, 1)]["ctrl.e"]).max() > 3e-4
 
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job: build both FMUs into dist/ and run the paper's simulation study
+# The main job: build both FMUs (FMI 2 and 3, three platforms) and the SSP into dist/ with SHA256SUMS, and run the paper's simulation study
 # (3 controllers x 2 friction cases, 40 s at 4 ms) with `python -m cosim study`:
 # traces, summary table and figures in results/, the table printed at the end.
 # Extra arguments go to the study, e.g. `bash scripts/main.sh --stop 20 --out /tmp/r`.
@@ -7,4 +7,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/venv.sh
 cargo run --release --quiet --bin package
+# The release artefact: FMI 2 and FMI 3 archives, the SSP, and their checksums.
+(cd dist && sha256sum LuGreBallScrew.fmu FrictionController.fmu fmi3/LuGreBallScrew.fmu fmi3/FrictionController.fmu BallScrewServo.ssp > SHA256SUMS)
 .venv/bin/python -m cosim study "$@"

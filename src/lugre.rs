@@ -28,7 +28,7 @@ impl LuGreParams {
     /// [`validate`](Self::validate).
     pub const NAMES: [&'static str; 7] = ["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"];
 
-    /// The paper's Table 1, with sigma2 = 0.05 (PAPER_NOTES 5) and i = 2.
+    /// The paper's Table 1, with sigma2 = 0.05 (docs/paper-notes.md 5) and i = 2.
     pub const PAPER: LuGreParams = LuGreParams {
         stiffness: 86.4,
         damping: 4.7,
@@ -159,7 +159,7 @@ impl LuGreParams {
     }
 
     /// Eq. 7: `Phi(v) = sigma0 - sigma1*f(v)`; negative above about 0.023 rad/s
-    /// for the paper's values (PAPER_NOTES, pitfalls).
+    /// for the paper's values (docs/paper-notes.md, pitfalls).
     #[inline]
     pub fn phi(&self, v: f64) -> f64 {
         self.stiffness - self.damping * self.f(v)
@@ -190,7 +190,7 @@ impl LuGreParams {
         self.stiffness * self.steady_state_deflection(v) + self.viscous * v
     }
 
-    /// Parameters of case 2 of the paper (PAPER_NOTES 7): torques doubled, g unchanged.
+    /// Parameters of case 2 of the paper (docs/paper-notes.md 7): torques doubled, g unchanged.
     pub fn doubled(&self) -> LuGreParams {
         LuGreParams {
             stiffness: 2.0 * self.stiffness,
@@ -239,7 +239,7 @@ mod tests {
         assert_eq!(P.phi(0.0), 86.4);
         assert!(close(P.phi(0.02), 10.755565898491838, 1e-12));
         assert!(close(P.phi(0.056), -150.24988829017687, 1e-13));
-        // Near the top speed of the paper's reference (PAPER_NOTES: "down to about -213").
+        // Near the top speed of the paper's reference (docs/paper-notes.md: "down to about -213").
         assert!(close(P.phi(0.069), -215.4679745618021, 1e-13));
     }
 

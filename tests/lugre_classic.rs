@@ -1,5 +1,5 @@
 //! The classic LuGre behaviours of Canudas de Wit, Olsson, Åström & Lischinsky, IEEE TAC 40(3),
-//! 1995 (PAPER_NOTES, "Classic LuGre checks"), with their parameter set: a 1 kg mass,
+//! 1995 (docs/paper-notes.md, "Classic LuGre checks"), with their parameter set: a 1 kg mass,
 //! sigma0 = 1e5 N/m, sigma1 = sqrt(1e5) N.s/m, sigma2 = 0.4 N.s/m, F_c = 1 N, F_s = 1.5 N,
 //! v_s = 1 mm/s. Each behaviour is compared with an analytic formula, or with the independent
 //! RK4 reference of `common`, never with the integrator itself. Every check runs with both
@@ -193,7 +193,7 @@ fn break_away_force_falls_as_the_force_rate_rises() {
 fn break_away_force_falls_as_the_force_rate_rises_with<I: Integrator<4>>() {
     // F = r*t. Break-away force measured as the peak of the LuGre friction sigma0*z + sigma1*zdot
     // (viscous part excluded). Canudas de Wit et al. (1995) report that the break-away force falls
-    // as the rate of force increase rises (PAPER_NOTES agrees). Simulated: it falls monotonically
+    // as the rate of force increase rises (docs/paper-notes.md agrees). Simulated: it falls monotonically
     // from ~F_s at slow rates towards ~F_c at 30 N/s; at faster rates (>= 100 N/s) the peak is set
     // by the overshoot of the bristle oscillation and is no longer monotonic, so only
     // 0.1-30 N/s is asserted.

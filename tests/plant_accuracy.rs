@@ -123,7 +123,7 @@ fn triangle(t: f64) -> f64 {
     }
 }
 
-/// A sampled PD + feed-forward tracking the paper's reference (PAPER_NOTES misprint 1): a
+/// A sampled PD + feed-forward tracking the paper's reference (docs/paper-notes.md misprint 1): a
 /// stand-in for the closed loop, through stick at the reversals.
 fn tracking_controller(t: f64, x: &[f64; 3]) -> f64 {
     let w = 2.0 * PI * 0.05;

@@ -1,7 +1,7 @@
 //! Adaptive estimator of the RFNN approximation error U = T_d - T_d_hat (eq. 41).
 //!
 //! The paper prints `dU_tilde/dt = eta*s`; as the estimator law it is `dU_hat/dt = eta*s`
-//! (PAPER_NOTES, misprint 3). With it the cross term `U_tilde*(s - Udot_hat/eta)` of eq. 40 vanishes.
+//! (docs/paper-notes.md, misprint 3). With it the cross term `U_tilde*(s - Udot_hat/eta)` of eq. 40 vanishes.
 //!
 //! **Discretisation.** Forward Euler once per sample, `U_hat_{k+1} = U_hat_k + h*eta*s_k`: exact for
 //! s held over the sample and causal (U_hat_k depends only on s before t_k). Like the integral of

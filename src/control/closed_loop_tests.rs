@@ -1,6 +1,6 @@
 //! Tests of the controller as a whole: validation, the SMC law on the exact nominal model,
 //! saturation and anti-windup, allocation-freedom, cost, and the paper's closed-loop claims
-//! (PAPER_NOTES "Defaults that work") with the plant of `crate::plant` integrated by RK4.
+//! (docs/paper-notes.md "Defaults that work") with the plant of `crate::plant` integrated by RK4.
 
 use super::controller::{ControlOutput, ControllerParams, FrictionController};
 use super::laws::{nominal_torque, SlidingModeGains};
@@ -365,7 +365,7 @@ fn a_sample_allocates_nothing_and_is_cheap() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The paper's claims at the defaults (PAPER_NOTES "Defaults that work").
+// The paper's claims at the defaults (docs/paper-notes.md "Defaults that work").
 
 #[test]
 fn closed_loop_paper_claims() {
@@ -421,7 +421,7 @@ fn closed_loop_paper_claims() {
 
 #[test]
 fn low_beta_chatters() {
-    // Outside the beta window (PAPER_NOTES pitfalls: about [35, 120] at 4 ms) the observer's
+    // Outside the beta window (docs/paper-notes.md pitfalls: about [35, 120] at 4 ms) the observer's
     // positive feedback through Phi < 0 makes the loop chatter; the du metric must see it.
     for mode in [1, 2] {
         let run = simulate(&BallScrew::PAPER, ControllerParams { beta: 10.0, ..with_mode(mode) }, 20.0);

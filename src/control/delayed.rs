@@ -9,7 +9,7 @@
 //!   1. advances every estimator (integral of e, observer w, U_hat, RFNN) exactly as without the
 //!      delay: from the law evaluated at the *measured* sample, fed the *applied* torque u_k
 //!      ([`FrictionController::commit`]); the observer's error dynamics hold for any applied u
-//!      (PAPER_NOTES, misprint 2), so the estimates stay those of the undelayed loop;
+//!      (docs/paper-notes.md, misprint 2), so the estimates stay those of the undelayed loop;
 //!   2. predicts the shaft at t_k+1 under u_k with a measured disturbance
 //!      ([`ShaftPredictor`], see its module for why the disturbance is measured, not modelled);
 //!   3. evaluates the law at t_k+1 at the predicted state: that is u_k+1.

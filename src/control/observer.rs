@@ -1,4 +1,4 @@
-//! Robust friction state observer, eqs. 37-38, as read in PAPER_NOTES (misprint 2).
+//! Robust friction state observer, eqs. 37-38, as read in docs/paper-notes.md (misprint 2).
 //!
 //! Eq. 37 lost its dots; it is an algebraic output map
 //!

@@ -19,7 +19,7 @@
 //! N.m/rad at the top speed of the reference it feeds back through `z_tilde -> u -> s -> z_tilde`.
 //! Measured (`tests/computation_delay.rs`, 40 s, beta = 60): SOB in case 1 survives it
 //! (6.6e-7 rad, beta window narrowed to about [60, 120]), but SOB+RFNR chatters in case 1 and
-//! both chatter in case 2 (PAPER_NOTES, "A one-sample computation delay"). Instead the constant `d` that reproduces
+//! both chatter in case 2 (docs/paper-notes.md, "A one-sample computation delay"). Instead the constant `d` that reproduces
 //! the last measured sample is solved from the same exact solution,
 //!
 //! `d_k-1 = u_k-1 - sigma3*(v_k - E*v_k-1)/(1 - E)`,

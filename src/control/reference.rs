@@ -1,7 +1,7 @@
 //! Desired trajectory q_d(t) and its analytic derivatives.
 //!
 //! The paper (section 3.1) prints `q_d = 0.2*exp(2*pi*0.3*t)*sin(2*pi*0.05*t)`, which grows to
-//! e^37 at 20 s. We read it as (PAPER_NOTES, misprint 1)
+//! e^37 at 20 s. We read it as (docs/paper-notes.md, misprint 1)
 //!
 //! `q_d(t) = A*(1 - exp(-a*t))*sin(w*t)`, with `A = 0.2 rad`, `a = 2*pi*0.3 1/s`, `w = 2*pi*0.05 rad/s`,
 //!
@@ -128,7 +128,7 @@ mod tests {
         assert!(paper_reference(20.0).position.abs() < 1e-12);
         assert!((paper_reference(25.0).position - 0.2).abs() < 1e-12);
         assert!(paper_reference(25.0).velocity.abs() < 1e-12);
-        // Top speed about 0.069 rad/s (PAPER_NOTES), near the Stribeck velocity.
+        // Top speed about 0.069 rad/s (docs/paper-notes.md), near the Stribeck velocity.
         let top = (0..20000).map(|i| paper_reference(i as f64 * 1e-3).velocity.abs()).fold(0.0, f64::max);
         assert!((top - 0.069).abs() < 0.002, "top speed {top}");
     }

@@ -1,6 +1,6 @@
 //! Recurrent fuzzy neural network estimator of the lumped friction uncertainty T_d
-//! (eqs. 21-28) with its on-line gradient learning (eqs. 29-33), as written out in PAPER_NOTES
-//! ("The RFNN learning law"). Structure 2-5-5-1 (PAPER_NOTES 6).
+//! (eqs. 21-28) with its on-line gradient learning (eqs. 29-33), as written out in docs/paper-notes.md
+//! ("The RFNN learning law"). Structure 2-5-5-1 (docs/paper-notes.md 6).
 //!
 //! **Forward pass at sample N** (normalised inputs `x_1 = e/e_scale`, `x_2 = edot/edot_scale`):
 //! - layer I, eqs. 21-22: `O_i(N) = x_i + r_i*O_i(N-1)` (r_i = w_i^I, the recurrent weights);
@@ -21,7 +21,7 @@
 //! - `dT/dr_i = [sum_k w_k*Phi_k*(-2*(O_i - m_ik)/sigma_ik^2)]*O_i(N-1)` (through O_i; the memory
 //!   O_i(N-1) is treated as a constant, i.e. the usual truncated real-time gradient).
 //!
-//! These are exactly the four updates PAPER_NOTES writes, all with sign `+delta`: its m and sigma
+//! These are exactly the four updates docs/paper-notes.md writes, all with sign `+delta`: its m and sigma
 //! signs agree with the true gradient of T_d_hat times delta (no discrepancy found).
 //! All updates of a sample use the parameters before the update. Afterwards `sigma_ik >= 0.05`
 //! and `|r_i| <= 0.9` are enforced.

@@ -1,4 +1,4 @@
-//! FrictionController variables: the public contract of `shared/INTERFACE.md`, declared once.
+//! FrictionController variables: the public contract of `docs/interface.md`, declared once.
 //! `build.rs` includes this file to render modelDescription.xml.
 
 use crate::variables::ModelInfo;

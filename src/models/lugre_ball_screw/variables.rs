@@ -1,4 +1,4 @@
-//! LuGreBallScrew variables: the public contract of `shared/INTERFACE.md`, declared once.
+//! LuGreBallScrew variables: the public contract of `docs/interface.md`, declared once.
 //! `build.rs` includes this file to render modelDescription.xml.
 
 use crate::variables::ModelInfo;
