@@ -1,4 +1,6 @@
-"""Randomised FMI call-sequence fuzzing of both FMUs (python_tests/hostile/fuzz.py), in subprocesses.
+"""Randomised FMI call-sequence fuzzing of both FMUs (python_tests/hostile/fuzz.py), in subprocesses,
+and of their FMI 3.0 archives (hostile/fuzz3.py, model keys plant3, ctrl3; HOSTILE_FUZZ3_SEQUENCES,
+default 8000, over 2 shards per FMU; rerun one with `fuzz3.py - MODEL SEED N`).
 
 Seeded and bounded: HOSTILE_FUZZ_SEED (default 20251212) and HOSTILE_FUZZ_SEQUENCES (default 4000,
 split over 2 shards per FMU). Each shard must exit 0 within its timeout (no crash, no hang) and report
@@ -19,19 +21,26 @@ SEED = int(os.environ.get("HOSTILE_FUZZ_SEED", "20251212"))
 SEQUENCES = int(os.environ.get("HOSTILE_FUZZ_SEQUENCES", "4000"))
 SHARDS_PER_MODEL = 2
 TIMEOUT = 120
+SEQUENCES3 = int(os.environ.get("HOSTILE_FUZZ3_SEQUENCES", "8000"))
 SHARDS = [(model, SEED + 7919 * k) for model in fmi.MODELS for k in range(SHARDS_PER_MODEL)]
+SHARDS3 = [(model, SEED + 7919 * k) for model in ("plant3", "ctrl3") for k in range(SHARDS_PER_MODEL)]
 
 
 @pytest.fixture(scope="session")
 def fuzz_runs(tmp_path_factory):
     for ident in fmi.MODELS.values():
-        if not (fmi.DIST / f"{ident}.fmu").is_file():
-            pytest.fail(f"dist/{ident}.fmu missing: cd /work/main && cargo run --release --bin package", pytrace=False)
+        for archive in (fmi.DIST / f"{ident}.fmu", fmi.DIST / "fmi3" / f"{ident}.fmu"):
+            if not archive.is_file():
+                pytest.fail(f"{archive} missing: cd /work/main && cargo run --release --bin package", pytrace=False)
     root = fmi.extract_all(tmp_path_factory.mktemp("fuzz_fmus"))
     per_shard = max(1, SEQUENCES // len(SHARDS))
+    per_shard3 = max(1, SEQUENCES3 // len(SHARDS3))
     runs = [runner.Run(f"fuzz {model} seed {seed}",
                        [runner.PYTHON, str(runner.HERE / "fuzz.py"), str(root), model, str(seed), str(per_shard)],
                        TIMEOUT) for model, seed in SHARDS]
+    runs += [runner.Run(f"fuzz3 {model} seed {seed}",
+                        [runner.PYTHON, str(runner.HERE / "fuzz3.py"), str(root), model, str(seed), str(per_shard3)],
+                        TIMEOUT) for model, seed in SHARDS3]
     done = runner.run_all(runs)
     seqs = sum(r.records[0]["sequences"] for r in done if r.records)
     calls = sum(r.records[0]["calls"] for r in done if r.records)
@@ -41,10 +50,10 @@ def fuzz_runs(tmp_path_factory):
             statuses[k] = statuses.get(k, 0) + v
     print(f"\nfuzz: seed {SEED}, {seqs} sequences, {calls} calls in {len(done)} subprocesses, statuses {statuses}, "
           f"{sum(r.seconds for r in done):.1f} s")
-    return {(model, seed): r for (model, seed), r in zip(SHARDS, done)}
+    return {(model, seed): r for (model, seed), r in zip(SHARDS + SHARDS3, done)}
 
 
-@pytest.mark.parametrize("model,seed", SHARDS, ids=[f"{m}-{s}" for m, s in SHARDS])
+@pytest.mark.parametrize("model,seed", SHARDS + SHARDS3, ids=[f"{m}-{s}" for m, s in SHARDS + SHARDS3])
 def test_fuzz_shard(fuzz_runs, model, seed):
     run = fuzz_runs[(model, seed)]
     assert not run.timed_out and run.returncode == 0 and run.records, run.describe()
@@ -59,7 +68,8 @@ def test_fuzz_shard(fuzz_runs, model, seed):
         for v in r["violations"][:8]:
             lines.append(f"- {v['message']}")
             if "calls" in v:
-                lines.append(f"  reproduce: fuzz.py - {model} {v['seed']} {v['sequence'] + 1} (sequence {v['sequence']}); calls:")
+                script = "fuzz3.py" if model.endswith("3") else "fuzz.py"
+                lines.append(f"  reproduce: {script} - {model} {v['seed']} {v['sequence'] + 1} (sequence {v['sequence']}); calls:")
                 lines.extend("    " + c for c in v["calls"][-15:])
         pytest.fail(f"{model} seed {seed}: {r['n_violations']} violations of the state-machine model:\n"
                     + "\n".join(lines), pytrace=False)

@@ -549,3 +549,39 @@ def do_step_arguments(ctx):
         ctx.refused(inst, inst.enter(start, stop), f"fmi3EnterInitializationMode(start {start}, stop {stop})")
     ctx.check(inst.init() == [OK, OK] and inst.st(0.0, h) == OK, "usable after refused enterInitializationMode")
     inst.free()
+
+
+@probe("fmi3.own_state_restorable", models=("ctrl3",), group="fmi3.main")
+def own_state_restorable(ctx):
+    """A state the FMU saved with fmiGetFMUState returning OK is one it restores: after absurd but
+    finite inputs set before initialisation (accepted) and an initialisation that succeeds,
+    fmiGetFMUState then fmiSetFMUState of that very state returns OK -- FMI 3.0 and, for the same
+    core, FMI 2.0 (found by fuzz3.py: with computation_delay = 1 and qdot = -1e308,
+    fmiSetFMUState returns Error "saved predictor state is not finite")."""
+    fmu = ctx.fmu
+    f2 = fmi.Fmu(ctx.root, fmi3.FMI2_KEY[fmu.key])
+    vr3 = {n: v.valueReference for n, v in fmu.vars.items()}
+    for delay in (0, 1):
+        for name, x in (("qdot", -1e308), ("qdot", 1e308), ("q", 1e308), ("qdot", 1e200)):
+            what = f"computation_delay = {delay}, {name} = {x} before initialisation"
+            inst = fmi3.Instance3(fmu)
+            st = [inst.set_int32([vr3["computation_delay"]], [delay]), inst.set_float64([vr3[name]], [x])] + inst.init()
+            if all(s == OK for s in st):
+                s, holder = inst.get_fmu_state()
+                if s == OK:
+                    inst.clear_log()
+                    ctx.status(inst, inst.set_fmu_state(holder), OK,
+                               f"FMI 3.0, {what}: init OK, fmi3GetFMUState OK, fmi3SetFMUState(that state)")
+                    inst.free_fmu_state(holder)
+            inst.free()
+            i2 = fmi.Instance(f2)
+            st = [i2.set_int([f2.vars["computation_delay"].valueReference], [delay]),
+                  i2.set_real([f2.vars[name].valueReference], [x])] + i2.init()
+            if all(s == OK for s in st):
+                s, holder = i2.get_fmu_state()
+                if s == OK:
+                    i2.clear_log()
+                    ctx.status(i2, i2.call("fmi2SetFMUstate", holder), OK,
+                               f"FMI 2.0, {what}: init OK, fmi2GetFMUstate OK, fmi2SetFMUstate(that state)")
+                    i2.free_fmu_state(holder)
+            i2.free()
