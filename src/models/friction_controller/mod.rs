@@ -217,6 +217,16 @@ impl Model for FrictionController {
         let x = inputs(values);
         let delay = computation_delay(values)?
             .then(|| ComputationDelay::new(&controller, start_time, x[0], x[1], &external_reference(&x)));
+        if let Some(delay) = &delay {
+            if !delay.is_finite() {
+                return Err(format!(
+                    "with computation_delay = 1 the first command is the law at the initial inputs, and q = {:?}, qdot = {:?} give u = {:?}",
+                    x[0],
+                    x[1],
+                    delay.command().u
+                ));
+            }
+        }
         Ok(FrictionController {
             controller,
             start_time,
