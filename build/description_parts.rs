@@ -37,11 +37,17 @@ fn check_table(info: &ModelInfo) {
             Causality::Parameter | Causality::Input => {
                 assert!(v.start.is_some(), "{}: parameters and inputs need a start value", v.name)
             }
-            Causality::Output => assert!(v.start.is_none(), "{}: outputs are calculated", v.name),
+            Causality::Output | Causality::Local => assert!(v.start.is_none(), "{}: outputs and locals are calculated", v.name),
         }
+        // The knowns of Model Exchange and Co-Simulation (FMI 2.0 2.2.8, FMI 3.0 2.4.8): inputs and
+        // continuous states.
         for dep in v.depends_on {
             let d = &info.variables[position_of(info, dep)];
-            assert!(d.causality == Causality::Input, "{}: output dependency {dep} must be an input", v.name);
+            assert!(d.causality == Causality::Input || info.is_state(d), "{}: dependency {dep} must be an input or a state", v.name);
+        }
+        if let Some(state) = v.derivative_of {
+            let s = &info.variables[position_of(info, state)];
+            assert!(s.var_type == VarType::Real && v.var_type == VarType::Real, "{}: derivative of {state}: both must be Real", v.name);
         }
         for dep in v.initial_depends_on {
             let d = &info.variables[position_of(info, dep)];
@@ -73,6 +79,12 @@ pub fn value_attributes(v: &Variable) -> Vec<(&'static str, String)> {
     attrs
 }
 
+/// `derivative` (FMI 2.0: the state's 1-based index; FMI 3.0: its value reference), if `v` is
+/// a state derivative.
+pub fn derivative_attribute(info: &ModelInfo, v: &Variable, number: impl Fn(usize) -> usize) -> Option<(&'static str, String)> {
+    v.derivative_of.map(|state| ("derivative", number(position_of(info, state)).to_string()))
+}
+
 /// Space-separated numbers of the named variables, sorted, each once.
 pub fn dependency_list(info: &ModelInfo, names: &[&str], number: impl Fn(usize) -> usize) -> String {
     let mut numbers: Vec<usize> = names.iter().map(|n| number(position_of(info, n))).collect();
@@ -86,10 +98,24 @@ pub fn outputs(info: &ModelInfo) -> Vec<(usize, &'static Variable)> {
     info.variables.iter().enumerate().filter(|(_, v)| v.causality == Causality::Output).collect()
 }
 
-/// What an output depends on during initialisation: its initial and its direct dependencies.
-pub fn initial_dependencies(v: &Variable) -> Vec<&'static str> {
+/// The state derivatives with their position in the table, in the order of the state vector.
+pub fn state_derivatives(info: &ModelInfo) -> Vec<(usize, &'static Variable)> {
+    info.variables.iter().enumerate().filter(|(_, v)| v.derivative_of.is_some()).collect()
+}
+
+/// The initial unknowns (FMI 2.0 2.2.8, FMI 3.0 2.4.8.3): the outputs and the state derivatives,
+/// all calculated (the states are outputs here), in table order.
+pub fn initial_unknowns(info: &ModelInfo) -> Vec<(usize, &'static Variable)> {
+    let listed = |v: &Variable| v.causality == Causality::Output || v.derivative_of.is_some();
+    info.variables.iter().enumerate().filter(|(_, v)| listed(v)).collect()
+}
+
+/// What an unknown depends on during initialisation: its initial dependencies and the inputs
+/// among its direct ones (the states are calculated then, so they are no knowns).
+pub fn initial_dependencies(info: &ModelInfo, v: &Variable) -> Vec<&'static str> {
     let mut names: Vec<&str> = v.initial_depends_on.to_vec();
-    names.extend_from_slice(v.depends_on);
+    let is_input = |name: &str| info.variables[position_of(info, name)].causality == Causality::Input;
+    names.extend(v.depends_on.iter().copied().filter(|name| is_input(name)));
     names
 }
 
@@ -98,6 +124,7 @@ fn causality_name(c: Causality) -> &'static str {
         Causality::Parameter => "parameter",
         Causality::Input => "input",
         Causality::Output => "output",
+        Causality::Local => "local",
     }
 }
 
@@ -133,7 +160,7 @@ pub fn variable_attributes<'a>(v: &Variable, vr: &'a str) -> Vec<(&'static str, 
 fn initial_name(c: Causality) -> Option<&'static str> {
     match c {
         Causality::Parameter => Some("exact"),
-        Causality::Output => Some("calculated"),
+        Causality::Output | Causality::Local => Some("calculated"),
         Causality::Input => None,
     }
 }

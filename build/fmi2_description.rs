@@ -20,6 +20,21 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
             ("numberOfEventIndicators", "0"),
         ])
         .write_inner_content(|w| {
+            // FMI 2.0 section 3.3: Model Exchange in the same archive, over the same binary.
+            if info.model_exchange {
+                w.create_element("ModelExchange")
+                    .with_attributes([
+                        ("modelIdentifier", info.model_identifier),
+                        ("needsExecutionTool", "false"),
+                        ("completedIntegratorStepNotNeeded", "true"),
+                        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+                        ("canNotUseMemoryManagementFunctions", "true"),
+                        ("canGetAndSetFMUstate", "true"),
+                        ("canSerializeFMUstate", "true"),
+                        ("providesDirectionalDerivative", "true"),
+                    ])
+                    .write_empty()?;
+            }
             w.create_element("CoSimulation")
                 .with_attributes([
                     ("modelIdentifier", info.model_identifier),
@@ -37,6 +52,8 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
                 .write_empty()?;
             write_units(w, info, &[])?;
             write_log_categories_and_experiment(w)?;
+            // ModelStructure and `derivative` refer to variables by their 1-based index in ModelVariables.
+            let index = |position: usize| position + 1;
             w.create_element("ModelVariables").write_inner_content(|w| {
                 for (i, v) in info.variables.iter().enumerate() {
                     w.write_event(Event::Comment(BytesText::new(&format!(" index {} ", i + 1))))?;
@@ -47,7 +64,8 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
                             VarType::Real => "Real",
                             VarType::Integer => "Integer",
                         };
-                        let values = value_attributes(v);
+                        let mut values = value_attributes(v);
+                        values.extend(derivative_attribute(info, v, index));
                         let attrs = values.iter().map(|(k, x)| (*k, x.as_str()));
                         w.create_element(type_name).with_attributes(attrs).write_empty()?;
                         Ok(())
@@ -55,30 +73,30 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
                 }
                 Ok(())
             })?;
-            // ModelStructure refers to variables by their 1-based index in ModelVariables.
-            let index = |position: usize| position + 1;
+            // Section 2.2.8: Outputs, Derivatives (their order is the order of the state vector),
+            // InitialUnknowns.
             w.create_element("ModelStructure").write_inner_content(|w| {
-                let outputs = outputs(info);
-                w.create_element("Outputs").write_inner_content(|w| {
-                    for (i, v) in &outputs {
-                        let at = index(*i).to_string();
-                        let deps = dependency_list(info, v.depends_on, index);
-                        w.create_element("Unknown")
-                            .with_attributes([("index", at.as_str()), ("dependencies", deps.as_str())])
-                            .write_empty()?;
+                let lists = [
+                    ("Outputs", outputs(info), false),
+                    ("Derivatives", state_derivatives(info), false),
+                    ("InitialUnknowns", initial_unknowns(info), true),
+                ];
+                for (element, unknowns, initial) in lists {
+                    if unknowns.is_empty() {
+                        continue;
                     }
-                    Ok(())
-                })?;
-                w.create_element("InitialUnknowns").write_inner_content(|w| {
-                    for (i, v) in &outputs {
-                        let at = index(*i).to_string();
-                        let deps = dependency_list(info, &initial_dependencies(v), index);
-                        w.create_element("Unknown")
-                            .with_attributes([("index", at.as_str()), ("dependencies", deps.as_str())])
-                            .write_empty()?;
-                    }
-                    Ok(())
-                })?;
+                    w.create_element(element).write_inner_content(|w| {
+                        for (i, v) in &unknowns {
+                            let at = index(*i).to_string();
+                            let names = if initial { initial_dependencies(info, v) } else { v.depends_on.to_vec() };
+                            let deps = dependency_list(info, &names, index);
+                            w.create_element("Unknown")
+                                .with_attributes([("index", at.as_str()), ("dependencies", deps.as_str())])
+                                .write_empty()?;
+                        }
+                        Ok(())
+                    })?;
+                }
                 Ok(())
             })?;
             Ok(())

@@ -22,6 +22,24 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
             ("variableNamingConvention", "flat"),
         ])
         .write_inner_content(|w| {
+            // Section 3.4: Model Exchange in the same archive, over the same binary; no events, so
+            // fmi3CompletedIntegratorStep is not needed.
+            if info.model_exchange {
+                w.create_element("ModelExchange")
+                    .with_attributes([
+                        ("modelIdentifier", info.model_identifier),
+                        ("needsExecutionTool", "false"),
+                        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+                        ("canGetAndSetFMUState", "true"),
+                        ("canSerializeFMUState", "true"),
+                        ("providesDirectionalDerivatives", "true"),
+                        ("providesAdjointDerivatives", "false"),
+                        ("providesPerElementDependencies", "true"),
+                        ("needsCompletedIntegratorStep", "false"),
+                        ("providesEvaluateDiscreteStates", "false"),
+                    ])
+                    .write_empty()?;
+            }
             // Section 4.4.1: the capability flags. Event Mode is offered (hasEventMode) although the
             // models have no events, so that masters which use it can; early return never happens.
             w.create_element("CoSimulation")
@@ -46,6 +64,8 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
             write_units(w, info, &["s"])?;
             write_log_categories_and_experiment(w)?;
             let time_vr = time_value_reference(info).to_string();
+            // Section 2.4.8 and `derivative`: variables are referred to by value reference.
+            let vr_of = |position: usize| info.variables[position].value_reference as usize;
             w.create_element("ModelVariables").write_inner_content(|w| {
                 w.create_element("Float64")
                     .with_attributes([
@@ -60,7 +80,8 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
                 for v in info.variables {
                     let vr = v.value_reference.to_string();
                     let mut attrs = variable_attributes(v, &vr);
-                    let values = value_attributes(v);
+                    let mut values = value_attributes(v);
+                    values.extend(derivative_attribute(info, v, vr_of));
                     attrs.extend(values.iter().map(|(k, x)| (*k, x.as_str())));
                     let type_name = match v.var_type {
                         VarType::Real => "Float64",
@@ -70,14 +91,18 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
                 }
                 Ok(())
             })?;
-            // Section 2.4.8: ModelStructure refers to variables by value reference.
-            let vr_of = |position: usize| info.variables[position].value_reference as usize;
+            // Section 2.4.8: Output, ContinuousStateDerivative (in the order of the state vector),
+            // InitialUnknown.
             w.create_element("ModelStructure").write_inner_content(|w| {
-                let outputs = outputs(info);
-                for (element, initial) in [("Output", false), ("InitialUnknown", true)] {
-                    for (i, v) in &outputs {
+                let lists = [
+                    ("Output", outputs(info), false),
+                    ("ContinuousStateDerivative", state_derivatives(info), false),
+                    ("InitialUnknown", initial_unknowns(info), true),
+                ];
+                for (element, unknowns, initial) in lists {
+                    for (i, v) in &unknowns {
                         let vr = vr_of(*i).to_string();
-                        let names = if initial { initial_dependencies(v) } else { v.depends_on.to_vec() };
+                        let names = if initial { initial_dependencies(info, v) } else { v.depends_on.to_vec() };
                         let deps = dependency_list(info, &names, vr_of);
                         w.create_element(element)
                             .with_attributes([("valueReference", vr.as_str()), ("dependencies", deps.as_str())])

@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="LuGreBallScrew" guid="{3c6f45b9-d21d-5c13-6cbd-360333f53130}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="LuGreBallScrew" guid="{acb9abec-b226-c5b6-ed60-9a5cb63000ec}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="LuGreBallScrew" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="LuGreBallScrew" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -10,6 +11,9 @@
     </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
+    </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit s="-2" rad="1"/>
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
@@ -45,8 +49,8 @@
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 4 -->
-    <ScalarVariable name="qdot" valueReference="3" causality="output" variability="continuous" initial="calculated" description="Shaft velocity">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="qdot" valueReference="3" causality="output" variability="continuous" initial="calculated" description="Shaft velocity; also der(q), the first state derivative of Model Exchange">
+      <Real unit="rad/s" derivative="3"/>
     </ScalarVariable>
     <!-- index 5 -->
     <ScalarVariable name="z" valueReference="4" causality="output" variability="continuous" initial="calculated" description="LuGre bristle deflection, the hidden friction state (eq. 2)">
@@ -112,21 +116,36 @@
     <ScalarVariable name="integrator_tolerance" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Local error tolerance of the adaptive integrator (Dormand-Prince 5(4), switching to the L-stable Rosenbrock ROS4 where the bristles are stiff), relative to the state scale (0 &lt; tol &lt;= 1e-3); not in the contract v1">
       <Real unit="1" start="1e-10"/>
     </ScalarVariable>
+    <!-- index 21 -->
+    <ScalarVariable name="qddot" valueReference="20" causality="local" variability="continuous" initial="calculated" description="Shaft acceleration der(qdot) (eq. 1), a state derivative of Model Exchange">
+      <Real unit="rad/s2" derivative="4"/>
+    </ScalarVariable>
+    <!-- index 22 -->
+    <ScalarVariable name="zdot" valueReference="21" causality="local" variability="continuous" initial="calculated" description="Bristle deflection rate der(z) (eq. 2), a state derivative of Model Exchange">
+      <Real unit="rad/s" derivative="5"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies=""/>
-      <Unknown index="4" dependencies=""/>
-      <Unknown index="5" dependencies=""/>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies=""/>
+      <Unknown index="3" dependencies="3"/>
+      <Unknown index="4" dependencies="4"/>
+      <Unknown index="5" dependencies="5"/>
+      <Unknown index="6" dependencies="4 5"/>
+      <Unknown index="7" dependencies="3"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="4" dependencies="4"/>
+      <Unknown index="21" dependencies="1 2 4 5"/>
+      <Unknown index="22" dependencies="4 5"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="3" dependencies="16"/>
       <Unknown index="4" dependencies="17"/>
       <Unknown index="5" dependencies="18"/>
       <Unknown index="6" dependencies="9 10 12 13 14 15 17 18"/>
       <Unknown index="7" dependencies="16 19"/>
+      <Unknown index="21" dependencies="1 2 8 9 10 11 12 13 14 15 17 18"/>
+      <Unknown index="22" dependencies="12 13 14 15 17 18"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -90,3 +90,31 @@ macro_rules! generated_description {
         const INSTANTIATION_TOKEN: &'static str = include_str!(concat!(env!("OUT_DIR"), "/", $id, ".fmi3.token"));
     };
 }
+
+/// A model whose dynamics are ordinary differential equations in continuous states: what Model
+/// Exchange needs (FMI 2.0 chapter 3, FMI 3.0 chapter 3). Co-Simulation integrates the same
+/// equations inside `do_step`.
+///
+/// Every slice passed in has the length the trait states; the instance core checks the C
+/// arguments' lengths first.
+pub trait ContinuousModel: Model {
+    /// The number of continuous states (the length of every state vector below).
+    const N_STATES: usize;
+    /// The value references of the rows of [`jacobian`](Self::jacobian): the state derivatives,
+    /// outputs and locals a directional derivative may be asked of.
+    const JACOBIAN_UNKNOWNS: &'static [u32];
+    /// The value references of its columns: the continuous states and the continuous inputs.
+    const JACOBIAN_KNOWNS: &'static [u32];
+
+    /// The continuous states, in the order of the description's state derivatives.
+    fn continuous_states(&self, x: &mut [f64]);
+    /// Takes new continuous states (finite: the core has checked them).
+    fn set_continuous_states(&mut self, x: &[f64]);
+    /// The state derivatives at the current state with the inputs in `values`.
+    fn derivatives(&self, values: &[f64], dx: &mut [f64]);
+    /// The nominal magnitudes of the states (the integrator's absolute error scale).
+    fn nominals(&self, nominals: &mut [f64]);
+    /// d unknown / d known at the current state and inputs, row-major
+    /// (`JACOBIAN_UNKNOWNS.len()` rows, `JACOBIAN_KNOWNS.len()` columns).
+    fn jacobian(&self, values: &[f64]) -> Vec<f64>;
+}

@@ -17,6 +17,8 @@ pub enum Causality {
     Parameter,
     Input,
     Output,
+    /// Calculated, not for use outside the FMU (the state derivatives of Model Exchange).
+    Local,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,6 +48,9 @@ pub struct Variable {
     /// Inclusive bounds declared in the XML (`min`/`max`); checked by the model too.
     pub min: Option<f64>,
     pub max: Option<f64>,
+    /// The variable this one is the time derivative of (FMI 2.0 2.2.7 `derivative`, FMI 3.0
+    /// 2.4.7.4): it makes that variable a continuous state of Model Exchange.
+    pub derivative_of: Option<&'static str>,
 }
 
 impl Variable {
@@ -69,6 +74,7 @@ impl Variable {
             initial_depends_on: &[],
             min: None,
             max: None,
+            derivative_of: None,
         }
     }
     pub const fn unit(mut self, unit: &'static str) -> Self {
@@ -99,6 +105,10 @@ impl Variable {
         self.max = Some(max);
         self
     }
+    pub const fn derivative_of(mut self, state: &'static str) -> Self {
+        self.derivative_of = Some(state);
+        self
+    }
     /// Writable by fmi2Set* before initialisation is finished (FMI 2.0 table 4.2.4).
     pub const fn settable_before_init(&self) -> bool {
         matches!(self.causality, Causality::Parameter | Causality::Input)
@@ -117,6 +127,27 @@ pub struct ModelInfo {
     pub model_name: &'static str,
     pub description: &'static str,
     pub variables: &'static [Variable],
+    /// The FMU also provides Model Exchange: its continuous states are the variables named by
+    /// the `derivative_of` of the others (the model implements `ContinuousModel`).
+    pub model_exchange: bool,
+}
+
+impl ModelInfo {
+    /// The state derivatives in value-reference order; this order is the order of the
+    /// continuous-state vector (FMI 2.0 section 2.2.8, FMI 3.0 section 2.4.8).
+    pub fn state_derivatives(&self) -> impl Iterator<Item = &'static Variable> {
+        self.variables.iter().filter(|v| v.derivative_of.is_some())
+    }
+
+    /// The variable called `name`.
+    pub fn named(&self, name: &str) -> Option<&'static Variable> {
+        self.variables.iter().find(|v| v.name.as_bytes() == name.as_bytes())
+    }
+
+    /// Whether `v` is a continuous state (some variable is its derivative).
+    pub fn is_state(&self, v: &Variable) -> bool {
+        self.state_derivatives().any(|d| d.derivative_of == Some(v.name))
+    }
 }
 
 /// SI decomposition of the units our variables use, for `<UnitDefinitions>`.

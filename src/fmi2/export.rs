@@ -1,10 +1,69 @@
 //! The exported symbols of one FMU binary.
 
-/// Defines the 25 common and 9 Co-Simulation functions of FMI 2.0 for `$model`.
-/// Use once, in the FMU's cdylib crate: `frictionfmu::export_fmi2!(MyModel);`
+/// Defines the 25 common and 9 Co-Simulation functions of FMI 2.0 for `$model`, and with
+/// `ModelExchange` the 10 Model Exchange functions too (the model implements
+/// [`ContinuousModel`](crate::model::ContinuousModel) and its `INFO.model_exchange` is true).
+/// Use once, in the FMU's cdylib crate: `frictionfmu::export_fmi2!(MyModel);` or
+/// `frictionfmu::export_fmi2!(MyModel, ModelExchange);`
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {
+        $crate::export_fmi2!(@functions $model, {
+            #[no_mangle]
+            pub extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, _unknown: *const u32, _n_unknown: usize,
+                _known: *const u32, _n_known: usize, _dv_known: *const f64, _dv_unknown: *mut f64) -> Fmi2Status {
+                f::unsupported::<M>(c, "fmi2GetDirectionalDerivative", state::DIRECTIONAL_DERIVATIVE, "providesDirectionalDerivative = false")
+            }
+        });
+    };
+    ($model:ty, ModelExchange) => {
+        $crate::export_fmi2!(@functions $model, {
+            const _: () = assert!(<M as $crate::model::Model>::INFO.model_exchange, "the description must declare Model Exchange");
+            use $crate::fmi2::model_exchange as me;
+            use $crate::instance::model_exchange::StateVector;
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, unknown: *const u32, n_unknown: usize,
+                known: *const u32, n_known: usize, dv_known: *const f64, dv_unknown: *mut f64) -> Fmi2Status {
+                me::get_directional_derivative::<M>(c, unknown, n_unknown, known, n_known, dv_known, dv_unknown)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status { me::enter_event_mode::<M>(c) }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Fmi2Component, info: *mut Fmi2EventInfo) -> Fmi2Status {
+                me::new_discrete_states::<M>(c, info)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status { me::enter_continuous_time_mode::<M>(c) }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: Fmi2Component, no_set_prior: Fmi2Boolean,
+                enter_event_mode: *mut Fmi2Boolean, terminate: *mut Fmi2Boolean) -> Fmi2Status {
+                me::completed_integrator_step::<M>(c, no_set_prior, enter_event_mode, terminate)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2SetTime(c: Fmi2Component, time: f64) -> Fmi2Status { me::set_time::<M>(c, time) }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(c: Fmi2Component, x: *const f64, nx: usize) -> Fmi2Status {
+                me::set_continuous_states::<M>(c, x, nx)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetDerivatives(c: Fmi2Component, dx: *mut f64, nx: usize) -> Fmi2Status {
+                me::get_state_vector::<M>(c, "fmi2GetDerivatives", StateVector::Derivatives, dx, nx)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetEventIndicators(c: Fmi2Component, _indicators: *mut f64, ni: usize) -> Fmi2Status {
+                me::get_event_indicators::<M>(c, ni)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(c: Fmi2Component, x: *mut f64, nx: usize) -> Fmi2Status {
+                me::get_state_vector::<M>(c, "fmi2GetContinuousStates", StateVector::States, x, nx)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: Fmi2Component, nominals: *mut f64, nx: usize) -> Fmi2Status {
+                me::get_state_vector::<M>(c, "fmi2GetNominalsOfContinuousStates", StateVector::Nominals, nominals, nx)
+            }
+        });
+    };
+    (@functions $model:ty, { $($extra:item)* }) => {
         mod fmi2_exports {
             #![allow(non_snake_case, clippy::missing_safety_doc)]
             use super::*;
@@ -97,11 +156,7 @@ macro_rules! export_fmi2 {
             pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, state: *mut Fmi2FmuState) -> Fmi2Status {
                 f::deserialize_fmu_state::<M>(c, bytes, size, state)
             }
-            #[no_mangle]
-            pub extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, _unknown: *const u32, _n_unknown: usize,
-                _known: *const u32, _n_known: usize, _dv_known: *const f64, _dv_unknown: *mut f64) -> Fmi2Status {
-                f::unsupported::<M>(c, "fmi2GetDirectionalDerivative", state::DIRECTIONAL_DERIVATIVE, "providesDirectionalDerivative = false")
-            }
+            $($extra)*
             #[no_mangle]
             pub extern "C" fn fmi2SetRealInputDerivatives(c: Fmi2Component, _vr: *const u32, _nvr: usize, _order: *const Fmi2Integer, _value: *const f64) -> Fmi2Status {
                 f::unsupported::<M>(c, "fmi2SetRealInputDerivatives", state::SET_INPUT_DERIVATIVES, "canInterpolateInputs = false")

@@ -9,7 +9,7 @@ use super::types::*;
 use crate::instance::access::{self, Call};
 use crate::instance::core::Core;
 use crate::instance::handle::{guarded, Handle};
-use crate::instance::phase::{Api, Phases};
+use crate::instance::phase::{Api, Interface, Phase, Phases};
 use crate::instance::state_calls::StateCalls;
 use crate::instance::status::Status;
 use crate::model::Model;
@@ -31,7 +31,7 @@ static STATE_CALLS: StateCalls = StateCalls {
     allowed: state::FMU_STATE,
 };
 
-fn call<M: Model>(c: Fmi2Component, function: &str, allowed: Phases, body: impl FnOnce(&mut Core<M>) -> Status) -> Fmi2Status {
+pub(super) fn call<M: Model>(c: Fmi2Component, function: &str, allowed: Phases, body: impl FnOnce(&mut Core<M>) -> Status) -> Fmi2Status {
     guarded::<M, ()>(c, function, allowed, |instance| body(&mut instance.core)).into()
 }
 
@@ -69,13 +69,15 @@ pub unsafe fn instantiate<M: Model>(
             logger.error("fmi2Instantiate: instanceName is NULL");
             return std::ptr::null_mut();
         }
-        if fmu_type != FMI2_COSIMULATION {
-            logger.error(&format!(
-                "fmi2Instantiate: fmuType = {fmu_type}: {} supports Co-Simulation (1) only",
-                M::INFO.model_identifier
-            ));
-            return std::ptr::null_mut();
-        }
+        let interface = match fmu_type {
+            FMI2_COSIMULATION => Interface::CoSimulation,
+            FMI2_MODEL_EXCHANGE if M::INFO.model_exchange => Interface::ModelExchange,
+            _ => {
+                let supported = if M::INFO.model_exchange { "Model Exchange (0) and Co-Simulation (1)" } else { "Co-Simulation (1) only" };
+                logger.error(&format!("fmi2Instantiate: fmuType = {fmu_type}: {} supports {supported}", M::INFO.model_identifier));
+                return std::ptr::null_mut();
+            }
+        };
         let given = if guid.is_null() { None } else { CStr::from_ptr(guid).to_str().ok() };
         if given != Some(M::GUID) {
             logger.error(&format!(
@@ -86,8 +88,8 @@ pub unsafe fn instantiate<M: Model>(
             ));
             return std::ptr::null_mut();
         }
-        logger.event(&format!("instantiated {}", M::INFO.model_identifier));
-        Instance::<M>::into_raw(Core::new(&API, logger), ())
+        logger.event(&format!("instantiated {} for {}", M::INFO.model_identifier, interface.name()));
+        Instance::<M>::into_raw(Core::new(&API, interface, logger), ())
     });
     result.unwrap_or(std::ptr::null_mut())
 }
@@ -118,7 +120,8 @@ pub fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
 
 pub fn exit_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
     call::<M>(c, "fmi2ExitInitializationMode", state::EXIT_INITIALIZATION_MODE, |core| {
-        core.exit_initialization_mode("fmi2ExitInitializationMode", crate::instance::phase::Phase::Stepping)
+        let next = core.phase_after_initialization(Phase::Stepping);
+        core.exit_initialization_mode("fmi2ExitInitializationMode", next)
     })
 }
 

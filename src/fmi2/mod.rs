@@ -5,6 +5,7 @@
 //! defines the 34 `extern "C"` symbols of one FMU's binary over a model type.
 
 pub mod functions;
+pub mod model_exchange;
 pub mod logger;
 pub mod state;
 pub mod types;

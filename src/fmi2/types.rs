@@ -54,7 +54,19 @@ impl From<Status> for Fmi2Status {
 }
 
 /// fmi2Type: 0 = ModelExchange, 1 = CoSimulation.
+pub const FMI2_MODEL_EXCHANGE: c_int = 0;
 pub const FMI2_COSIMULATION: c_int = 1;
+
+/// fmi2EventInfo (fmi2FunctionTypes.h), the output of fmi2NewDiscreteStates.
+#[repr(C)]
+pub struct Fmi2EventInfo {
+    pub new_discrete_states_needed: Fmi2Boolean,
+    pub terminate_simulation: Fmi2Boolean,
+    pub nominals_of_continuous_states_changed: Fmi2Boolean,
+    pub values_of_continuous_states_changed: Fmi2Boolean,
+    pub next_event_time_defined: Fmi2Boolean,
+    pub next_event_time: Fmi2Real,
+}
 
 /// fmi2StatusKind.
 pub const FMI2_DO_STEP_STATUS: c_int = 0;

@@ -29,11 +29,99 @@ macro_rules! fmi3_not_provided {
     )* };
 }
 
-/// Defines the 75 functions of FMI 3.0 for `$model` (Co-Simulation; the others report that
-/// they are not provided). Use once, in the FMU's cdylib crate: `frictionfmu::export_fmi3!(MyModel);`
+/// Defines the 75 functions of FMI 3.0 for `$model`: Co-Simulation, and with `ModelExchange`
+/// Model Exchange too (the model implements [`ContinuousModel`](crate::model::ContinuousModel)
+/// and its `INFO.model_exchange` is true); the others report that they are not provided.
+/// Use once, in the FMU's cdylib crate: `frictionfmu::export_fmi3!(MyModel);` or
+/// `frictionfmu::export_fmi3!(MyModel, ModelExchange);`
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
+        $crate::export_fmi3!(@functions $model, {
+            #[no_mangle]
+            pub extern "C" fn fmi3InstantiateModelExchange(_name: Fmi3String, _token: Fmi3String, _resources: Fmi3String, _visible: bool,
+                _logging_on: bool, environment: Fmi3InstanceEnvironment, log_message: Fmi3LogMessageCallback) -> Fmi3Instance {
+                u::instantiate::<M>("fmi3InstantiateModelExchange", environment, log_message)
+            }
+            $crate::fmi3_not_provided! {
+                fmi3GetDirectionalDerivative(unknowns: *const u32, n_unknowns: usize, knowns: *const u32, n_knowns: usize,
+                    seed: *const f64, n_seed: usize, sensitivity: *mut f64, n_sensitivity: usize) => u::DIRECTIONAL;
+                fmi3EnterContinuousTimeMode() => u::MODEL_EXCHANGE;
+                fmi3CompletedIntegratorStep(no_set_prior: bool, enter_event_mode: *mut bool, terminate: *mut bool) => u::MODEL_EXCHANGE;
+                fmi3SetTime(time: f64) => u::MODEL_EXCHANGE;
+                fmi3SetContinuousStates(states: *const f64, n: usize) => u::MODEL_EXCHANGE;
+                fmi3GetContinuousStateDerivatives(derivatives: *mut f64, n: usize) => u::MODEL_EXCHANGE;
+                fmi3GetEventIndicators(indicators: *mut f64, n: usize) => u::MODEL_EXCHANGE;
+                fmi3GetContinuousStates(states: *mut f64, n: usize) => u::MODEL_EXCHANGE;
+                fmi3GetNominalsOfContinuousStates(nominals: *mut f64, n: usize) => u::MODEL_EXCHANGE;
+                fmi3GetNumberOfEventIndicators(n: *mut usize) => u::MODEL_EXCHANGE;
+                fmi3GetNumberOfContinuousStates(n: *mut usize) => u::MODEL_EXCHANGE;
+            }
+        });
+    };
+    ($model:ty, ModelExchange) => {
+        $crate::export_fmi3!(@functions $model, {
+            const _: () = assert!(<M as $crate::model::Model>::INFO.model_exchange, "the description must declare Model Exchange");
+            use $crate::fmi3::model_exchange as me;
+            use $crate::instance::model_exchange::{DirectionalArrays, StateVector};
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3InstantiateModelExchange(name: Fmi3String, token: Fmi3String, _resources: Fmi3String, _visible: bool,
+                logging_on: bool, environment: Fmi3InstanceEnvironment, log_message: Fmi3LogMessageCallback) -> Fmi3Instance {
+                f::instantiate_model_exchange::<M>(f::Instantiation {
+                    instance_name: name,
+                    instantiation_token: token,
+                    logging_on,
+                    event_mode_used: true,
+                    n_required_intermediate_variables: 0,
+                    instance_environment: environment,
+                    log_message,
+                })
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(instance: Fmi3Instance, unknowns: *const u32, n_unknowns: usize,
+                knowns: *const u32, n_knowns: usize, seed: *const f64, n_seed: usize, sensitivity: *mut f64, n_sensitivity: usize) -> Fmi3Status {
+                me::get_directional_derivative::<M>(instance, DirectionalArrays { unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity })
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3EnterContinuousTimeMode(instance: Fmi3Instance) -> Fmi3Status { me::enter_continuous_time_mode::<M>(instance) }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(instance: Fmi3Instance, _no_set_prior: bool, enter_event_mode: *mut bool,
+                terminate: *mut bool) -> Fmi3Status {
+                me::completed_integrator_step::<M>(instance, enter_event_mode, terminate)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3SetTime(instance: Fmi3Instance, time: f64) -> Fmi3Status { me::set_time::<M>(instance, time) }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetContinuousStates(instance: Fmi3Instance, x: *const f64, n: usize) -> Fmi3Status {
+                me::set_continuous_states::<M>(instance, x, n)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(instance: Fmi3Instance, dx: *mut f64, n: usize) -> Fmi3Status {
+                me::get_state_vector::<M>(instance, "fmi3GetContinuousStateDerivatives", StateVector::Derivatives, dx, n)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetEventIndicators(instance: Fmi3Instance, _indicators: *mut f64, n: usize) -> Fmi3Status {
+                me::get_event_indicators::<M>(instance, n)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetContinuousStates(instance: Fmi3Instance, x: *mut f64, n: usize) -> Fmi3Status {
+                me::get_state_vector::<M>(instance, "fmi3GetContinuousStates", StateVector::States, x, n)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(instance: Fmi3Instance, nominals: *mut f64, n: usize) -> Fmi3Status {
+                me::get_state_vector::<M>(instance, "fmi3GetNominalsOfContinuousStates", StateVector::Nominals, nominals, n)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(instance: Fmi3Instance, n: *mut usize) -> Fmi3Status {
+                me::get_number_of_event_indicators::<M>(instance, n)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(instance: Fmi3Instance, n: *mut usize) -> Fmi3Status {
+                me::get_number_of_continuous_states::<M>(instance, n)
+            }
+        });
+    };
+    (@functions $model:ty, { $($extra:item)* }) => {
         mod fmi3_exports {
             #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
             use super::*;
@@ -50,11 +138,6 @@ macro_rules! export_fmi3 {
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SetDebugLogging(instance: Fmi3Instance, on: bool, n: usize, categories: *const Fmi3String) -> Fmi3Status {
                 f::set_debug_logging::<M>(instance, on, n, categories)
-            }
-            #[no_mangle]
-            pub extern "C" fn fmi3InstantiateModelExchange(_name: Fmi3String, _token: Fmi3String, _resources: Fmi3String, _visible: bool,
-                _logging_on: bool, environment: Fmi3InstanceEnvironment, log_message: Fmi3LogMessageCallback) -> Fmi3Instance {
-                u::instantiate::<M>("fmi3InstantiateModelExchange", environment, log_message)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3InstantiateCoSimulation(name: Fmi3String, token: Fmi3String, _resources: Fmi3String, _visible: bool,
@@ -199,26 +282,15 @@ macro_rules! export_fmi3 {
                 fmi3SetIntervalFraction(vr: *const u32, n_vr: usize, counters: *const u64, resolutions: *const u64) => u::CLOCKS;
                 fmi3SetShiftDecimal(vr: *const u32, n_vr: usize, shifts: *const f64) => u::CLOCKS;
                 fmi3SetShiftFraction(vr: *const u32, n_vr: usize, counters: *const u64, resolutions: *const u64) => u::CLOCKS;
-                fmi3GetDirectionalDerivative(unknowns: *const u32, n_unknowns: usize, knowns: *const u32, n_knowns: usize,
-                    seed: *const f64, n_seed: usize, sensitivity: *mut f64, n_sensitivity: usize) => u::DIRECTIONAL;
                 fmi3GetAdjointDerivative(unknowns: *const u32, n_unknowns: usize, knowns: *const u32, n_knowns: usize,
                     seed: *const f64, n_seed: usize, sensitivity: *mut f64, n_sensitivity: usize) => u::ADJOINT;
                 fmi3EnterConfigurationMode() => u::STRUCTURAL_PARAMETERS;
                 fmi3ExitConfigurationMode() => u::STRUCTURAL_PARAMETERS;
                 fmi3EvaluateDiscreteStates() => u::EVALUATE_DISCRETE_STATES;
-                fmi3EnterContinuousTimeMode() => u::MODEL_EXCHANGE;
-                fmi3CompletedIntegratorStep(no_set_prior: bool, enter_event_mode: *mut bool, terminate: *mut bool) => u::MODEL_EXCHANGE;
-                fmi3SetTime(time: f64) => u::MODEL_EXCHANGE;
-                fmi3SetContinuousStates(states: *const f64, n: usize) => u::MODEL_EXCHANGE;
-                fmi3GetContinuousStateDerivatives(derivatives: *mut f64, n: usize) => u::MODEL_EXCHANGE;
-                fmi3GetEventIndicators(indicators: *mut f64, n: usize) => u::MODEL_EXCHANGE;
-                fmi3GetContinuousStates(states: *mut f64, n: usize) => u::MODEL_EXCHANGE;
-                fmi3GetNominalsOfContinuousStates(nominals: *mut f64, n: usize) => u::MODEL_EXCHANGE;
-                fmi3GetNumberOfEventIndicators(n: *mut usize) => u::MODEL_EXCHANGE;
-                fmi3GetNumberOfContinuousStates(n: *mut usize) => u::MODEL_EXCHANGE;
                 fmi3GetOutputDerivatives(vr: *const u32, n_vr: usize, orders: *const i32, values: *mut f64, n_values: usize) => u::OUTPUT_DERIVATIVES;
                 fmi3ActivateModelPartition(clock: u32, activation_time: f64) => u::SCHEDULED_EXECUTION;
             }
+            $($extra)*
         }
     };
 }

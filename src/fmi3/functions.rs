@@ -10,7 +10,7 @@ use super::types::*;
 use crate::instance::access::{self, Call};
 use crate::instance::core::Core;
 use crate::instance::handle::{guarded, Handle};
-use crate::instance::phase::{Api, Phase, Phases};
+use crate::instance::phase::{Api, Interface, Phase, Phases};
 use crate::instance::state_calls::StateCalls;
 use crate::instance::status::Status;
 use crate::model::Model;
@@ -46,11 +46,12 @@ pub fn get_version() -> *const c_char {
     c"3.0".as_ptr()
 }
 
-/// The arguments of fmi3InstantiateCoSimulation that the FMU uses.
+/// The arguments of fmi3InstantiateCoSimulation / fmi3InstantiateModelExchange that the FMU uses.
 pub struct Instantiation {
     pub instance_name: Fmi3String,
     pub instantiation_token: Fmi3String,
     pub logging_on: bool,
+    /// Co-Simulation only (Model Exchange always has Event Mode).
     pub event_mode_used: bool,
     /// earlyReturnAllowed is accepted and has no effect: fmi3DoStep never returns early.
     pub n_required_intermediate_variables: usize,
@@ -61,16 +62,31 @@ pub struct Instantiation {
 /// # Safety
 /// The strings null or valid C strings.
 pub unsafe fn instantiate_co_simulation<M: Model>(args: Instantiation) -> Fmi3Instance {
+    instantiate::<M>("fmi3InstantiateCoSimulation", Interface::CoSimulation, args)
+}
+
+/// Section 3.2.1; only for a model whose description declares Model Exchange (the export macro
+/// checks).
+///
+/// # Safety
+/// The strings null or valid C strings.
+pub unsafe fn instantiate_model_exchange<M: Model>(args: Instantiation) -> Fmi3Instance {
+    instantiate::<M>("fmi3InstantiateModelExchange", Interface::ModelExchange, Instantiation { event_mode_used: true, ..args })
+}
+
+/// # Safety
+/// The strings null or valid C strings.
+unsafe fn instantiate<M: Model>(function: &str, interface: Interface, args: Instantiation) -> Fmi3Instance {
     let result = catch_unwind(|| {
         let logger = super::logger::logger(args.log_message, args.instance_environment, args.logging_on);
         if args.instance_name.is_null() {
-            logger.error("fmi3InstantiateCoSimulation: instanceName is NULL");
+            logger.error(&format!("{function}: instanceName is NULL"));
             return std::ptr::null_mut();
         }
         let given = if args.instantiation_token.is_null() { None } else { CStr::from_ptr(args.instantiation_token).to_str().ok() };
         if given != Some(M::INSTANTIATION_TOKEN) {
             logger.error(&format!(
-                "fmi3InstantiateCoSimulation: instantiationToken {} does not match {} of this binary ({}): modelDescription.xml and binary are from different builds",
+                "{function}: instantiationToken {} does not match {} of this binary ({}): modelDescription.xml and binary are from different builds",
                 given.unwrap_or("(NULL or not UTF-8)"),
                 M::INSTANTIATION_TOKEN,
                 M::INFO.model_identifier
@@ -80,14 +96,14 @@ pub unsafe fn instantiate_co_simulation<M: Model>(args: Instantiation) -> Fmi3In
         // Section 2.3.1: only variables with intermediateUpdate = "true" may be required; there are none.
         if args.n_required_intermediate_variables > 0 {
             logger.error(&format!(
-                "fmi3InstantiateCoSimulation: nRequiredIntermediateVariables = {}, but no variable of {} has intermediateUpdate = \"true\"",
+                "{function}: nRequiredIntermediateVariables = {}, but no variable of {} has intermediateUpdate = \"true\"",
                 args.n_required_intermediate_variables,
                 M::INFO.model_identifier
             ));
             return std::ptr::null_mut();
         }
-        logger.event(&format!("instantiated {} (eventModeUsed = {})", M::INFO.model_identifier, args.event_mode_used));
-        Instance::<M>::into_raw(Core::new(&API, logger), Options { event_mode_used: args.event_mode_used })
+        logger.event(&format!("instantiated {} for {} (eventModeUsed = {})", M::INFO.model_identifier, interface.name(), args.event_mode_used));
+        Instance::<M>::into_raw(Core::new(&API, interface, logger), Options { event_mode_used: args.event_mode_used })
     });
     result.unwrap_or(std::ptr::null_mut())
 }
@@ -120,12 +136,13 @@ pub fn enter_initialization_mode<M: Model>(instance: Fmi3Instance, start: f64, s
 pub fn exit_initialization_mode<M: Model>(instance: Fmi3Instance) -> Fmi3Status {
     const F: &str = "fmi3ExitInitializationMode";
     call::<M>(instance, F, state::EXIT_INITIALIZATION_MODE, |i| {
-        let next = if i.ext.event_mode_used { Phase::Event } else { Phase::Stepping };
+        let next = i.core.phase_after_initialization(if i.ext.event_mode_used { Phase::Event } else { Phase::Stepping });
         i.core.exit_initialization_mode(F, next)
     })
 }
 
-/// Section 4.2.1: from Step Mode, only if eventModeUsed was true at instantiation.
+/// Section 4.2.1: from Step Mode, only if eventModeUsed was true at instantiation; section 3.2.1:
+/// from Continuous-Time Mode.
 pub fn enter_event_mode<M: Model>(instance: Fmi3Instance) -> Fmi3Status {
     const F: &str = "fmi3EnterEventMode";
     call::<M>(instance, F, state::ENTER_EVENT_MODE, |i| {

@@ -8,6 +8,7 @@
 pub mod dependencies;
 pub mod functions;
 pub mod logger;
+pub mod model_exchange;
 pub mod state;
 pub mod types;
 pub mod unsupported;

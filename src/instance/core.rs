@@ -4,7 +4,7 @@
 //! in which phase.
 
 use super::logger::Logger;
-use super::phase::{Api, Phase};
+use super::phase::{Api, Interface, Phase};
 use super::snapshot::Snapshot;
 use super::status::Status;
 use crate::model::{Model, Warn};
@@ -12,16 +12,17 @@ use crate::variables::{Causality, VarType, Variable};
 
 pub struct Core<M: Model> {
     api: &'static Api,
+    interface: Interface,
     pub logger: Logger,
     phase: Phase,
     /// One value per variable, indexed by value reference.
-    values: Vec<f64>,
-    model: Option<M>,
-    /// Inputs changed or time advanced since the outputs were last calculated.
-    outputs_stale: bool,
+    pub(super) values: Vec<f64>,
+    pub(super) model: Option<M>,
+    /// Inputs, state or time changed since the outputs were last calculated.
+    pub(super) outputs_stale: bool,
     start_time: f64,
     stop_time: Option<f64>,
-    time: f64,
+    pub(super) time: f64,
     /// Warning topics already logged: each is logged once per instance, not once per step.
     warned: u32,
 }
@@ -60,9 +61,10 @@ fn start_values(variables: &[Variable]) -> Vec<f64> {
 }
 
 impl<M: Model> Core<M> {
-    pub fn new(api: &'static Api, logger: Logger) -> Self {
+    pub fn new(api: &'static Api, interface: Interface, logger: Logger) -> Self {
         Core {
             api,
+            interface,
             logger,
             phase: Phase::Instantiated,
             values: start_values(M::INFO.variables),
@@ -81,6 +83,19 @@ impl<M: Model> Core<M> {
 
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
+    /// The phase after fmiExitInitializationMode: Event Mode for Model Exchange (FMI 2.0 3.2.3,
+    /// FMI 3.0 3.2.1), otherwise `co_simulation` (Step Mode, or FMI 3.0 Event Mode).
+    pub fn phase_after_initialization(&self, co_simulation: Phase) -> Phase {
+        match self.interface {
+            Interface::ModelExchange => Phase::Event,
+            Interface::CoSimulation => co_simulation,
+        }
     }
 
     /// The value reference of the independent variable, when this version declares one.
@@ -161,9 +176,10 @@ impl<M: Model> Core<M> {
         }
     }
 
-    /// Between FMI 3.0 Event Mode and Step Mode: nothing to compute (the models have no events).
+    /// Between Event Mode and Step Mode (FMI 3.0) or Continuous-Time Mode (Model Exchange):
+    /// nothing to compute (the models have no events).
     pub fn switch_mode(&mut self, phase: Phase) -> Status {
-        debug_assert!(phase.initialized());
+        debug_assert!(phase.initialized() && self.interface.has(phase));
         self.phase = phase;
         Status::Ok
     }
@@ -210,25 +226,27 @@ impl<M: Model> Core<M> {
         }
     }
 
-    /// Brings outputs up to date with the inputs and state.
+    /// Runs `body` on the model and the values; before initialisation ends, on a model built from
+    /// the values set so far (what is calculated then follows from them). An error of `body` or of
+    /// the building is logged as the refusal of `function`.
+    pub(super) fn with_model<R>(&mut self, function: &str, what: &str, body: impl FnOnce(&mut M, &mut [f64]) -> Result<R, String>) -> Result<R, Status> {
+        let result = match &mut self.model {
+            Some(model) => body(model, &mut self.values),
+            None => M::new(&self.values, self.start_time)
+                .map_err(|message| format!("{what} cannot be calculated yet: {message}"))
+                .and_then(|mut model| body(&mut model, &mut self.values)),
+        };
+        result.map_err(|message| self.refuse(function, &message))
+    }
+
+    /// Brings outputs (and the calculated locals) up to date with the inputs and state.
     fn refresh_outputs(&mut self, function: &str) -> Result<(), Status> {
         if !self.outputs_stale {
             return Ok(());
         }
-        let calculated = match &mut self.model {
-            Some(model) => model.calculate_outputs(&mut self.values),
-            // Before initialisation ends: outputs follow from the parameters set so far.
-            None => M::new(&self.values, self.start_time)
-                .map_err(|message| format!("outputs cannot be calculated yet: {message}"))
-                .and_then(|mut model| model.calculate_outputs(&mut self.values)),
-        };
-        match calculated {
-            Ok(()) => {
-                self.outputs_stale = false;
-                Ok(())
-            }
-            Err(message) => Err(self.refuse(function, &message)),
-        }
+        self.with_model(function, "outputs", |model, values| model.calculate_outputs(values))?;
+        self.outputs_stale = false;
+        Ok(())
     }
 
     /// Reads values of one type; writes `out` only when every reference is valid.
@@ -236,7 +254,7 @@ impl<M: Model> Core<M> {
         let mut reads_output = false;
         for &vr in vrs {
             match self.lookup(function, vr, var_type) {
-                Ok(Slot::Variable(v)) => reads_output |= v.causality == Causality::Output,
+                Ok(Slot::Variable(v)) => reads_output |= matches!(v.causality, Causality::Output | Causality::Local),
                 Ok(Slot::Time) => {}
                 Err(status) => return status,
             }
@@ -267,6 +285,7 @@ impl<M: Model> Core<M> {
             if !allowed {
                 let why = match v.causality {
                     Causality::Output => "it is an output".to_string(),
+                    Causality::Local => "it is a calculated local".to_string(),
                     _ => format!("it is a fixed parameter and the instance is in state {}", (self.api.state_name)(self.phase)),
                 };
                 return self.refuse(function, &format!("cannot set {} (value reference {vr}): {why}", v.name));
@@ -364,6 +383,13 @@ impl<M: Model> Core<M> {
         }
         if !(snapshot.start_time.is_finite() && snapshot.time.is_finite()) {
             return Err("the state's time is not finite".into());
+        }
+        if !self.interface.has(snapshot.phase) {
+            return Err(format!(
+                "the state is in {}, which a {} instance never enters",
+                (self.api.state_name)(snapshot.phase),
+                self.interface.name()
+            ));
         }
         let built = !matches!(snapshot.phase, Phase::Instantiated | Phase::Initialization);
         let model = match (&snapshot.model, built) {

@@ -8,6 +8,7 @@ pub mod access;
 pub mod core;
 pub mod handle;
 pub mod logger;
+pub mod model_exchange;
 pub mod phase;
 pub mod snapshot;
 pub mod state_calls;

@@ -12,13 +12,39 @@ pub enum Phase {
     Stepping,
     Terminated,
     Error,
+    /// Model Exchange Continuous-Time Mode (FMI 2.0 3.2.3, FMI 3.0 3.2.1); last, so that the
+    /// encoding of the other phases in serialized FMU states is unchanged.
+    ContinuousTime,
+}
+
+/// The interface type an instance was created for (fmi2Instantiate's fmuType, or which
+/// fmi3Instantiate* was called).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    /// Whether an instance of this interface type can be in `phase`: Step Mode is Co-Simulation's,
+    /// Continuous-Time Mode Model Exchange's.
+    pub const fn has(self, phase: Phase) -> bool {
+        !matches!((self, phase), (Interface::CoSimulation, Phase::ContinuousTime) | (Interface::ModelExchange, Phase::Stepping))
+    }
+
+    pub const fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ModelExchange => "Model Exchange",
+        }
+    }
 }
 
 impl Phase {
     /// After fmiExitInitializationMode and before fmiTerminate: tunable parameters and inputs
     /// only may be set.
     pub const fn initialized(self) -> bool {
-        matches!(self, Phase::Event | Phase::Stepping)
+        matches!(self, Phase::Event | Phase::Stepping | Phase::ContinuousTime)
     }
     const fn bit(self) -> u8 {
         1 << self as u8
@@ -31,7 +57,7 @@ pub struct Phases(u8);
 
 impl Phases {
     pub const NONE: Phases = Phases(0);
-    pub const ANY: Phases = Phases(0x3f);
+    pub const ANY: Phases = Phases(0x7f);
 
     pub const fn of(phases: &[Phase]) -> Phases {
         let mut bits = 0;

@@ -122,6 +122,7 @@ pub const INFO: ModelInfo = ModelInfo {
     model_name: "FrictionController",
     description: "Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)",
     variables: VARIABLES,
+    model_exchange: false,
 };
 
 /// The controller's interface on a model that does nothing: the floor of a master's call overhead.
@@ -130,4 +131,5 @@ pub const INERT_INFO: ModelInfo = ModelInfo {
     model_name: "InertController",
     description: "FrictionController's variables on a model that computes nothing (benchmark floor)",
     variables: VARIABLES,
+    model_exchange: false,
 };

@@ -7,7 +7,7 @@ pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 use crate::dopri5_ros4::Dopri5Ros4;
 use crate::integrator::{IntegrationError, StepMemory};
 use crate::lugre::LuGreParams;
-use crate::model::{Model, StepError, Warn};
+use crate::model::{ContinuousModel, Model, StepError, Warn};
 use crate::plant::{BallScrew, DrivenShaft, ShaftState};
 
 pub struct LuGreBallScrew {
@@ -33,6 +33,11 @@ fn check_dynamics(plant: &BallScrew, state: &ShaftState) -> Result<(), &'static 
     } else {
         Ok(())
     }
+}
+
+/// u + T_load: the inputs enter the dynamics only as their sum.
+fn applied_torque(values: &[f64]) -> f64 {
+    values[Var::u.index()] + values[Var::T_load.index()]
 }
 
 impl LuGreBallScrew {
@@ -91,12 +96,15 @@ impl Model for LuGreBallScrew {
     }
 
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
+        let [_, acceleration, bristle_rate] = self.plant.derivative(&self.state.to_array(), applied_torque(values));
         let outputs = [
             (Var::q, self.state.position),
             (Var::qdot, self.state.velocity),
             (Var::z, self.state.bristle_deflection),
             (Var::T_f, self.plant.friction_torque(&self.state)),
             (Var::q_meas, self.measured_position()),
+            (Var::qddot, acceleration),
+            (Var::zdot, bristle_rate),
         ];
         // The integrator refuses non-finite states and `new`/`retune` refuse states whose
         // friction overflows, so this holds; it is checked all the same, as nothing non-finite
@@ -111,7 +119,7 @@ impl Model for LuGreBallScrew {
     }
 
     fn do_step(&mut self, values: &[f64], time: f64, step: f64, _warn: &mut dyn Warn) -> Result<(), StepError> {
-        let applied_torque = values[Var::u.index()] + values[Var::T_load.index()];
+        let applied_torque = applied_torque(values);
         let shaft = DrivenShaft { plant: &self.plant, applied_torque };
         let mut x = self.state.to_array();
         self.integrator.advance(&shaft, &mut x, step).map_err(|e| {
@@ -153,5 +161,52 @@ impl Model for LuGreBallScrew {
         self.integrator.set_memory(state.integrator)?;
         self.state = shaft;
         Ok(())
+    }
+}
+
+/// Model Exchange: the same equations as `do_step` integrates (`BallScrew::derivative` and
+/// `BallScrew::jacobian`), evaluated at the state the importer's integrator sets.
+impl ContinuousModel for LuGreBallScrew {
+    const N_STATES: usize = 3;
+    const JACOBIAN_UNKNOWNS: &'static [u32] = &[
+        Var::q as u32, Var::qdot as u32, Var::z as u32, Var::T_f as u32, Var::q_meas as u32, Var::qddot as u32, Var::zdot as u32,
+    ];
+    const JACOBIAN_KNOWNS: &'static [u32] = &[Var::q as u32, Var::qdot as u32, Var::z as u32, Var::u as u32, Var::T_load as u32];
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.state.to_array());
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        self.state = ShaftState { position: x[0], velocity: x[1], bristle_deflection: x[2] };
+    }
+
+    fn derivatives(&self, values: &[f64], dx: &mut [f64]) {
+        dx.copy_from_slice(&self.plant.derivative(&self.state.to_array(), applied_torque(values)));
+    }
+
+    fn nominals(&self, nominals: &mut [f64]) {
+        nominals.copy_from_slice(&self.plant.state_scale());
+    }
+
+    /// Rows q, qdot, z, T_f, q_meas, qddot, zdot; columns q, qdot, z, u, T_load. The state rows
+    /// are identities; T_f = sigma0*z + sigma1*zdot (eq. 5) takes the zdot row; q_meas follows q
+    /// with an ideal sensor and is piecewise constant (derivative 0) with an encoder.
+    fn jacobian(&self, values: &[f64]) -> Vec<f64> {
+        let (state_jacobian, torque_column) = self.plant.jacobian(&self.state.to_array(), applied_torque(values));
+        let derivative_row = |i: usize| [0, 1, 2].map(|j| state_jacobian[(i, j)]).into_iter().chain([torque_column[i]; 2]);
+        let sigma0 = self.plant.friction.stiffness;
+        let sigma1 = self.plant.friction.damping;
+        let friction_row = derivative_row(2).enumerate().map(|(j, d)| sigma1 * d + if j == 2 { sigma0 } else { 0.0 });
+        let measured = if self.encoder_counts == 0 { 1.0 } else { 0.0 };
+        let mut rows: Vec<f64> = Vec::with_capacity(35);
+        rows.extend([1.0, 0.0, 0.0, 0.0, 0.0]);
+        rows.extend([0.0, 1.0, 0.0, 0.0, 0.0]);
+        rows.extend([0.0, 0.0, 1.0, 0.0, 0.0]);
+        rows.extend(friction_row);
+        rows.extend([measured, 0.0, 0.0, 0.0, 0.0]);
+        rows.extend(derivative_row(1));
+        rows.extend(derivative_row(2));
+        rows
     }
 }
