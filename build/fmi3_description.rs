@@ -22,45 +22,38 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
             ("variableNamingConvention", "flat"),
         ])
         .write_inner_content(|w| {
-            // Section 3.4: Model Exchange in the same archive, over the same binary; no events, so
-            // fmi3CompletedIntegratorStep is not needed.
-            if info.model_exchange {
-                w.create_element("ModelExchange")
-                    .with_attributes([
-                        ("modelIdentifier", info.model_identifier),
-                        ("needsExecutionTool", "false"),
-                        ("canBeInstantiatedOnlyOncePerProcess", "false"),
-                        ("canGetAndSetFMUState", "true"),
-                        ("canSerializeFMUState", "true"),
-                        ("providesDirectionalDerivatives", "true"),
-                        ("providesAdjointDerivatives", "false"),
-                        ("providesPerElementDependencies", "true"),
-                        ("needsCompletedIntegratorStep", "false"),
-                        ("providesEvaluateDiscreteStates", "false"),
-                    ])
-                    .write_empty()?;
-            }
-            // Section 4.4.1: the capability flags. Event Mode is offered (hasEventMode) although the
-            // models have no events, so that masters which use it can; early return never happens.
-            w.create_element("CoSimulation")
-                .with_attributes([
+            // The attributes both interface types share (sections 2.4.1, 3.4, 4.4.1); only the
+            // plant provides directional derivatives, and only for Model Exchange.
+            let shared = |directional: &'static str| {
+                [
                     ("modelIdentifier", info.model_identifier),
                     ("needsExecutionTool", "false"),
                     ("canBeInstantiatedOnlyOncePerProcess", "false"),
                     ("canGetAndSetFMUState", "true"),
                     ("canSerializeFMUState", "true"),
-                    ("providesDirectionalDerivatives", "false"),
+                    ("providesDirectionalDerivatives", directional),
                     ("providesAdjointDerivatives", "false"),
                     ("providesPerElementDependencies", "true"),
-                    ("canHandleVariableCommunicationStepSize", "true"),
-                    ("maxOutputDerivativeOrder", "0"),
-                    ("providesIntermediateUpdate", "false"),
-                    ("mightReturnEarlyFromDoStep", "false"),
-                    ("canReturnEarlyAfterIntermediateUpdate", "false"),
-                    ("hasEventMode", "true"),
-                    ("providesEvaluateDiscreteStates", "false"),
-                ])
-                .write_empty()?;
+                ]
+            };
+            // Section 3.4: Model Exchange in the same archive, over the same binary; no events, so
+            // fmi3CompletedIntegratorStep is not needed.
+            if info.model_exchange {
+                let flags = [("needsCompletedIntegratorStep", "false"), ("providesEvaluateDiscreteStates", "false")];
+                w.create_element("ModelExchange").with_attributes(shared("true").into_iter().chain(flags)).write_empty()?;
+            }
+            // Section 4.4.1: the capability flags. Event Mode is offered (hasEventMode) although the
+            // models have no events, so that masters which use it can; early return never happens.
+            let flags = [
+                ("canHandleVariableCommunicationStepSize", "true"),
+                ("maxOutputDerivativeOrder", "0"),
+                ("providesIntermediateUpdate", "false"),
+                ("mightReturnEarlyFromDoStep", "false"),
+                ("canReturnEarlyAfterIntermediateUpdate", "false"),
+                ("hasEventMode", "true"),
+                ("providesEvaluateDiscreteStates", "false"),
+            ];
+            w.create_element("CoSimulation").with_attributes(shared("false").into_iter().chain(flags)).write_empty()?;
             write_units(w, info, &["s"])?;
             write_log_categories_and_experiment(w)?;
             let time_vr = time_value_reference(info).to_string();

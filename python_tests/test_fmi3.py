@@ -210,7 +210,7 @@ def test_error_paths_return_error_with_a_message():
         checks.append(("non-finite", H3.raw_set_float64(inst, [inst.vr("J")], [float("nan")]), "not finite"))
         checks.append(("wrong state", H3.raw_do_step(inst, 0.0, 0.004)[0], "InitializationMode"))
         checks.append(("no Float32 variables", inst.raw("fmi3GetFloat32", (c_uint32 * 1)(0), 1, (c_float * 1)(), 1), "no variables"))
-        checks.append(("Model Exchange", inst.raw("fmi3EnterContinuousTimeMode"), "Model Exchange"))
+        checks.append(("Model Exchange", inst.raw("fmi3EnterContinuousTimeMode"), "fmi3EnterContinuousTimeMode: illegal call sequence"))
         checks.append(("clocks", inst.raw("fmi3GetClock", (c_uint32 * 1)(0), 1, (c_bool * 1)()), "clocks"))
         inst.fmu.exitInitializationMode()
         checks.append(("NULL lastSuccessfulTime",
@@ -229,8 +229,10 @@ def test_error_paths_return_error_with_a_message():
 
 
 def test_other_interface_types_are_not_instantiated():
-    md, _ = H3.unpacked("LuGreBallScrew")
-    inst = H3.Instance("LuGreBallScrew")
+    """The controller is Co-Simulation only (the plant provides Model Exchange too:
+    test_model_exchange.py)."""
+    md, _ = H3.unpacked("FrictionController")
+    inst = H3.Instance("FrictionController")
     try:
         messages = []
         log = H3.fmi3LogMessageCallback(lambda _e, s, _c, m: messages.append(m.decode()))

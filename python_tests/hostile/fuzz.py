@@ -84,7 +84,8 @@ class Fuzzer:
         kind = rng.random()
         name = rng.choice([b"fuzz", b"x%s%n%d", b"", "\u00e9t\u00e9".encode()])
         if kind < 0.04:
-            bad = rng.choice([dict(guid=b"{bad}"), dict(fmu_type=0), dict(name=None), dict(guid=b"")])
+            # fmuType 2 is no interface type (0, Model Exchange, is valid for the plant).
+            bad = rng.choice([dict(guid=b"{bad}"), dict(fmu_type=2), dict(name=None), dict(guid=b"")])
             inst = fmi.Instance(fmu, **bad)
             log.append(f"fmi2Instantiate({bad}) -> {'NULL' if not inst.c else 'instance'}")
             self.calls += 1
@@ -252,7 +253,8 @@ class Fuzzer:
             return
         s, vals = inst.get_real(vrs)
         self.record("fmi2GetReal", s, log, f"fmi2GetReal({vrs})")
-        outputs = any(fmu.by_vr.get(v) is not None and fmu.by_vr[v].causality == "output" for v in vrs)
+        # Outputs and calculated locals (the state derivatives) need a model the parameters allow.
+        outputs = any(fmu.by_vr.get(v) is not None and fmu.by_vr[v].causality in ("output", "local") for v in vrs)
         uncertain = outputs and (m.tainted or m.state == T.ERROR)
         if self.expect("fmi2GetReal", m, s, valid, uncertain=uncertain or m.state == T.ERROR):
             for v, x in zip(vrs, vals):

@@ -933,7 +933,8 @@ def instantiate_refusals(ctx):
         ("non-UTF-8 GUID", dict(guid=b"\xff\xfe\x80"), True),
         ("NULL GUID", dict(guid=None, _null_guid=True), True),
         ("NULL instance name", dict(name=None), True),
-        ("fmuType = ModelExchange (0)", dict(fmu_type=0), True),
+        # The plant provides Model Exchange too; the controller is Co-Simulation only.
+        ("fmuType = ModelExchange (0)", dict(fmu_type=0), fmu.key != "plant"),
         ("fmuType = 2", dict(fmu_type=2), True),
         ("fmuType = -1", dict(fmu_type=-1), True),
     ]
@@ -947,8 +948,11 @@ def instantiate_refusals(ctx):
             inst.freed = False
         else:
             inst = fmi.Instance(fmu, **kw)
-        ctx.check(not inst.c, f"fmi2Instantiate with {label} returned an instance")
-        ctx.check(len(inst.errors()) >= 1, f"fmi2Instantiate with {label}: no error message logged")
+        if not expect_null:
+            ctx.check(bool(inst.c) and not inst.errors(), f"fmi2Instantiate with {label}: refused {inst.errors()}")
+        else:
+            ctx.check(not inst.c, f"fmi2Instantiate with {label} returned an instance")
+            ctx.check(len(inst.errors()) >= 1, f"fmi2Instantiate with {label}: no error message logged")
         if inst.c:
             inst.free()
     # NULL callbacks struct: NULL, no crash

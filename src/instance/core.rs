@@ -264,6 +264,15 @@ impl<M: Model> Core<M> {
                 return status;
             }
         }
+        for &vr in vrs {
+            match self.values.get(vr as usize) {
+                Some(x) if !x.is_finite() => {
+                    let name = M::INFO.variables[vr as usize].name;
+                    return self.refuse(function, &format!("{name} = {x} is not finite at the current inputs and state"));
+                }
+                _ => {}
+            }
+        }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
             *slot = self.values.get(vr as usize).copied().unwrap_or(self.time);
         }
@@ -375,7 +384,8 @@ impl<M: Model> Core<M> {
         if snapshot.values.len() != variables.len() {
             return Err(format!("the state has {} values, the model {}", snapshot.values.len(), variables.len()));
         }
-        for (v, x) in variables.iter().zip(&snapshot.values) {
+        // Calculated locals are recalculated after the restore, whatever the state holds.
+        for (v, x) in variables.iter().zip(&snapshot.values).filter(|(v, _)| v.causality != Causality::Local) {
             let not_integer = v.var_type == VarType::Integer && (x.fract() != 0.0 || !(i32::MIN as f64..=i32::MAX as f64).contains(x));
             if !x.is_finite() || not_integer {
                 return Err(format!("the state's value of {} = {x} is not a valid {:?}", v.name, v.var_type));
