@@ -474,7 +474,7 @@ def test_serialized_state_after_tuning_reproduces_the_trajectory_in_a_fresh_inst
     state = a.s.getFMUstate()
     blob = a.s.serializeFMUstate(state)
     a.s.freeFMUstate(state)
-    assert struct.unpack_from("<I", bytes(blob), 8)[0] == 2, "serialized format version"
+    assert struct.unpack_from("<I", bytes(blob), 8)[0] == 3, "serialized format version (3 since the version-neutral core)"
     a.run(N - K)
     expected = bits(a.rows)[K:]
     a.close()
