@@ -111,6 +111,7 @@ fn is_connector(component: &str, v: &Variable) -> bool {
     match v.causality {
         Causality::Input => CONNECTIONS.iter().any(|(_, _, end, connector)| *end == component && *connector == v.name),
         Causality::Output | Causality::Parameter => true,
+        Causality::Local => false,
     }
 }
 
@@ -121,6 +122,7 @@ fn connectors(component: &str, variables: &[Variable]) -> String {
             Causality::Input => "input",
             Causality::Output => "output",
             Causality::Parameter => "parameter",
+            Causality::Local => unreachable!("locals are not connectors"),
         };
         let unit = v.unit.map(|u| format!(" unit=\"{}\"", escape(u))).unwrap_or_default();
         let var_type = match v.var_type {
