@@ -560,7 +560,13 @@ fn fmi3_crate_import_as_shipped() {
                 assert!(stripped);
                 // The copy's description parses and declares the same variables as the FMU's.
                 let vars = import.model_description().model_variables.len();
-                assert_eq!(vars, if name == "LuGreBallScrew" { 21 } else { 49 });
+                // The model's variables and the independent variable `time`.
+                let declared = if name == "LuGreBallScrew" {
+                    frictionfmu::models::lugre_ball_screw::VARIABLES.len()
+                } else {
+                    frictionfmu::models::friction_controller::VARIABLES.len()
+                };
+                assert_eq!(vars, declared + 1);
             }
         }
     }
