@@ -9,6 +9,7 @@
 //! - [`adaptive`]: the approximation-error estimator (eq. 41, misprint 3);
 //! - [`controller`]: [`FrictionController`], everything tied together per sample;
 //! - [`prediction`], [`delayed`]: the one-sample computation delay with a predicted shaft state;
+//! - [`velocity`]: where the velocity comes from: the input, a difference of q, or an observer;
 //! - [`rigid_shaft`]: the exact discretisation of the nominal rigid body they and the baselines use;
 //! - beyond the paper: [`disturbance_observer`] (mode 3), [`pid`] (mode 4), [`friction_map`] (mode 5).
 
@@ -25,6 +26,7 @@ pub mod reference;
 pub mod rigid_shaft;
 pub mod rfnn;
 pub mod sliding_surface;
+pub mod velocity;
 
 pub use controller::{ControlOutput, ControllerParams, FrictionController};
 pub use laws::Mode;
