@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{9505676e-10e1-6117-1840-a42ea57688a7}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{187452d5-c689-ae79-6323-57740487539f}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -239,6 +239,18 @@
     <ScalarVariable name="T_map" valueReference="47" causality="output" variability="discrete" initial="calculated" description="Mode 5: learned friction map F_map(qdot_d)">
       <Real unit="N.m"/>
     </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="velocity_source" valueReference="48" causality="parameter" variability="fixed" initial="exact" description="Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the mode&apos;s friction estimate, corrected by the q input. With 1 and 2 the qdot input is ignored">
+      <Integer min="0" max="2" start="0"/>
+    </ScalarVariable>
+    <!-- index 50 -->
+    <ScalarVariable name="velocity_observer_bandwidth" valueReference="49" causality="parameter" variability="fixed" initial="exact" description="velocity_source = 2: the observer&apos;s triple pole (&gt; 0)">
+      <Real unit="rad/s" start="50.0"/>
+    </ScalarVariable>
+    <!-- index 51 -->
+    <ScalarVariable name="qdot_hat" valueReference="50" causality="output" variability="discrete" initial="calculated" description="Velocity the law used: the qdot input (velocity_source = 0) or its estimate">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -252,6 +264,7 @@
       <Unknown index="13" dependencies=""/>
       <Unknown index="47" dependencies="1 2 3 4"/>
       <Unknown index="48" dependencies="4 5"/>
+      <Unknown index="51" dependencies="1 2"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="6" dependencies="1 2 3 4 5 14 15 17 18 19 20 21 22 23 24 25 26 27 28 30 31 32 37"/>
@@ -264,6 +277,7 @@
       <Unknown index="13" dependencies=""/>
       <Unknown index="47" dependencies="1 2 3 4"/>
       <Unknown index="48" dependencies="4 5"/>
+      <Unknown index="51" dependencies="1 2"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

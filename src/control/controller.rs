@@ -35,6 +35,7 @@ use super::observer::{FrictionStateObserver, ObserverInputs};
 use super::reference::{ReferenceSample, ReferenceSource};
 use super::rfnn::{LearningRates, LearningSignal, Rfnn, RfnnConfig, RfnnForward};
 use super::sliding_surface::{integration_allowed, tracking_error, SlidingSurface, TrackingError};
+use super::velocity::{VelocityEstimator, VelocitySource, DEFAULT_VELOCITY_OBSERVER_BANDWIDTH};
 use crate::plant::BallScrew;
 
 /// Parameters of the controller; field names follow INTERFACE.md (FrictionController), and
@@ -81,6 +82,10 @@ pub struct ControllerParams {
     pub pid: PidGains,
     /// Friction map of mode 5.
     pub map: FrictionMapConfig,
+    /// 0 = the qdot input, 1 = backward difference of q, 2 = observer ([`VelocitySource`]).
+    pub velocity_source: i32,
+    /// Pole of the velocity observer (rad/s), see [`super::velocity`].
+    pub velocity_observer_bandwidth: f64,
 }
 
 impl Default for ControllerParams {
@@ -107,6 +112,8 @@ impl Default for ControllerParams {
             dob_bandwidth: DEFAULT_DOB_BANDWIDTH,
             pid: DEFAULT_PID,
             map: DEFAULT_MAP,
+            velocity_source: 0,
+            velocity_observer_bandwidth: DEFAULT_VELOCITY_OBSERVER_BANDWIDTH,
         }
     }
 }
@@ -134,7 +141,9 @@ impl ControllerParams {
     pub fn validate(&self) -> Result<(), String> {
         Mode::try_from(self.mode)?;
         ReferenceSource::try_from(self.reference)?;
-        let reals: [(&str, f64); 20] = [
+        VelocitySource::try_from(self.velocity_source)?;
+        let reals: [(&str, f64); 21] = [
+            ("velocity_observer_bandwidth", self.velocity_observer_bandwidth),
             ("dob_bandwidth", self.dob_bandwidth),
             ("pid_kp", self.pid.kp),
             ("pid_ki", self.pid.ki),
@@ -196,6 +205,7 @@ impl ControllerParams {
         positive("map_velocity_range", self.map.velocity_range)?;
         non_negative("map_rate", self.map.rate)?;
         non_negative("map_leakage", self.map.leakage)?;
+        positive("velocity_observer_bandwidth", self.velocity_observer_bandwidth)?;
         Ok(())
     }
 }
@@ -231,6 +241,8 @@ pub struct ControlOutput {
     pub t_dob: f64,
     /// Learned friction map F_map(qdot_d) (N.m); 0 unless mode 5.
     pub t_map: f64,
+    /// The velocity the law used (rad/s): the qdot input, or its estimate ([`VelocitySource`]).
+    pub qdot_hat: f64,
 }
 
 /// The law evaluated at a sample instant, with the intermediate values that the state
@@ -239,6 +251,7 @@ pub struct ControlOutput {
 pub struct Evaluation {
     output: ControlOutput,
     error: TrackingError,
+    /// The position input (rad) and the velocity the law used (rad/s).
     position: f64,
     velocity: f64,
     inertial_feedforward: f64,
@@ -260,11 +273,16 @@ pub struct FrictionController {
     disturbance_observer: DisturbanceObserver,
     pid: Pid,
     map: FrictionMap,
+    velocity: VelocityEstimator,
 }
 
 impl Evaluation {
     pub fn output(&self) -> &ControlOutput {
         &self.output
+    }
+    /// The velocity the law used (rad/s).
+    pub fn velocity(&self) -> f64 {
+        self.velocity
     }
 }
 
@@ -293,6 +311,12 @@ impl FrictionController {
             disturbance_observer: DisturbanceObserver::new(&params.nominal, params.sample_period, params.dob_bandwidth),
             pid: Pid::default(),
             map: FrictionMap::new(params.map),
+            velocity: VelocityEstimator::new(
+                VelocitySource::try_from(params.velocity_source)?,
+                &params.nominal,
+                params.sample_period,
+                params.velocity_observer_bandwidth,
+            ),
         })
     }
 
@@ -337,14 +361,27 @@ impl FrictionController {
     pub fn sample_period(&self) -> f64 {
         self.params.sample_period
     }
+    /// The RFNN with its current parameters and memory (read-only: centres, widths, recurrent
+    /// and output weights, to see how much the learning law of eqs. 29-33 moved them).
+    pub fn rfnn(&self) -> &Rfnn {
+        &self.rfnn
+    }
     /// Integral of e at the current sample (rad.s).
     pub fn error_integral(&self) -> f64 {
         self.surface.error_integral()
     }
 
-    /// Evaluates the law at the sample instant `t` from the states now; changes nothing.
+    /// Evaluates the law at the sample instant `t` from the states now and the inputs `q`,
+    /// `qdot` (the velocity input, used only with `velocity_source = 0`); changes nothing.
     #[inline]
     pub fn evaluate(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> Evaluation {
+        self.evaluate_at_state(t, q, self.velocity.estimate(q, qdot), external)
+    }
+
+    /// The law at the shaft state (`q`, `qdot`) given as is, bypassing the velocity source (the
+    /// computation delay evaluates it at a predicted state); changes nothing.
+    #[inline]
+    pub fn evaluate_at_state(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> Evaluation {
         let nominal = &self.params.nominal;
         let reference = self.reference.sample(t, *external);
         let error = tracking_error(&reference, q, qdot);
@@ -395,6 +432,7 @@ impl FrictionController {
                 u_hat,
                 t_dob,
                 t_map,
+                qdot_hat: qdot,
             },
             error,
             position: q,
@@ -421,6 +459,8 @@ impl FrictionController {
             Err("PID integral")
         } else if !self.map.is_finite() {
             Err("friction map")
+        } else if !self.velocity.is_finite() {
+            Err("velocity estimator")
         } else {
             self.rfnn.check_finite()
         }
@@ -446,6 +486,33 @@ impl FrictionController {
         self.commit(t, &evaluation, evaluation.output.u, evaluation.output.u_unsaturated)
     }
 
+
+    /// The friction torque the velocity observer is told (N.m): the LuGre estimate
+    /// `T_z_hat = Phi(qdot_hat)*z_hat` (eqs. 7, 20, 37) in the modes that compensate it (1, 2, 5),
+    /// 0 in the others; the observer's residual state estimates the rest.
+    ///
+    /// Why not the whole compensation of the mode (T_d_hat, U_hat, T_map, T_dob too): those are
+    /// fast integrators of e or s, not models of the shaft. Told them, the observer predicts no
+    /// acceleration from their changes (it takes them for friction that cancels them), sees
+    /// their effect only through the position innovation, and the U_hat loop (eq. 41, eta = 2000:
+    /// about 90 rad/s on J) goes unstable below an observer bandwidth of about 200 rad/s, which
+    /// passes too much quantisation noise (measured, README "Sensing"). Untold, their torque is
+    /// in the applied u, so the prediction contains it.
+    ///
+    /// Clamped to `+-2*T_s` (nominal): the LuGre friction never exceeds T_s in steady sliding
+    /// and about twice that with the sigma1*zdot transient and case 2's doubled friction, while
+    /// `Phi*z_hat` held over a sample is a stiff term (Phi reaches -sigma1*sigma0/T_c*|v|, about
+    /// -4600*|v|): when the law saturates it is no longer cancelled by u, and unbounded it would
+    /// make the exact one-sample prediction diverge.
+    #[inline]
+    fn velocity_model_friction(&self, out: &ControlOutput) -> f64 {
+        if self.mode.uses_observer() {
+            let bound = 2.0 * self.params.nominal.friction.stiction;
+            out.t_z_hat.clamp(-bound, bound)
+        } else {
+            0.0
+        }
+    }
 
     /// Advances every state by one sample from `ev`, an [`evaluate`](Self::evaluate) of this
     /// state at `t`, with `applied_torque` fed to the observer and `applied_unsaturated` (the law
@@ -495,6 +562,9 @@ impl FrictionController {
             }
             _ => {}
         }
+        // The velocity source takes in the measured position, the applied torque and the
+        // friction model's estimate ([`velocity_model_friction`]).
+        next.velocity.advance(ev.position, applied_torque, self.velocity_model_friction(out));
         if self.mode.uses_estimators() {
             let delta = match self.rfnn.config.signal {
                 LearningSignal::TrackingError => out.e,

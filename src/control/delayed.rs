@@ -14,6 +14,9 @@
 //!      ([`ShaftPredictor`], see its module for why the disturbance is measured, not modelled);
 //!   3. evaluates the law at t_k+1 at the predicted state: that is u_k+1.
 //!
+//! The velocity of the measured sample is the one of `velocity_source` (the qdot input, a
+//! difference of q or the observer of [`super::velocity`]); the predictor starts from it.
+//!
 //! The served outputs (u, e, s, z_hat, ...) are those of the law that produced u, at the
 //! predicted state. With an external reference (`reference = 0`) the reference at t_k+1 is
 //! extrapolated from its value, velocity and acceleration at t_k.
@@ -74,9 +77,11 @@ impl ComputationDelay {
         // The model's disturbance d = Phi*z + T_d: only used before one has been measured.
         let model_disturbance = at_measurement.t_z_hat + at_measurement.t_d_hat + at_measurement.u_hat;
         let mut predictor = self.predictor;
-        let predicted = predictor.predict(q, qdot, applied.u, model_disturbance);
+        let predicted = predictor.predict(q, measured.velocity(), applied.u, model_disturbance);
         let h = t_next - t;
-        let next = advanced.control(t_next, predicted.position, predicted.velocity, &extrapolate(external, h));
+        let next = *advanced
+            .evaluate_at_state(t_next, predicted.position, predicted.velocity, &extrapolate(external, h))
+            .output();
         if !(next.u.is_finite() && predictor.is_finite()) {
             return Err(format!(
                 "the control law at the predicted state gave u = {:?} at t = {t_next:?} (q_hat = {:?}, qdot_hat = {:?}, d_hat = {:?})",

@@ -32,14 +32,17 @@
 //! error decay with time constant 1/w, no overshoot.
 //!
 //! **The bandwidth.** It trades the lag of the residual estimate (the unmodelled torque, mostly
-//! the friction change at a velocity reversal, is followed with time constant about 1/w) against
-//! the quantisation noise passed to the velocity, which grows about as w^2 times the
-//! position noise (res/sqrt(12)) times h. The default 50 rad/s is chosen from the sensing table
-//! of the README (`tests/sensing.rs`): between 25 and 200 rad/s the loop's error changes by
-//! less than the quantisation floor at 40,000 counts; 50 keeps it a decade below the 785 rad/s
-//! Nyquist rate of 4 ms, so the ZOH model error stays small, and well above the c1 = 2 rad/s of
-//! the sliding surface. The law and every estimator use this velocity; the position stays the
-//! measured one.
+//! the friction change at a velocity reversal and the fast adaptive terms, is followed with a
+//! time constant of about 1/w) against the quantisation noise passed to the velocity, which grows
+//! with w; the law multiplies velocity noise by about beta + J*c1 - sigma3 = 56 N.m.s/rad.
+//! Measured at 40,000 counts, case 1 (`tests/sensing.rs`, RMS e / max du per sample after 1 s):
+//! SOB 8.13e-5 / 0.05 N.m at 25 rad/s, 8.11e-5 / 0.21 at 50, 1.21e-4 / 0.91 at 100, 1.2e-3 / 6
+//! (chattering) at 200; SOB+RFNR chatters at 25 (the residual lags U_hat's loop of about
+//! 90 rad/s), 1.40e-4 at 50, 9.3e-5 at 100 (du 3.7) and 2.2e-4 at 200. The default 50 rad/s is
+//! the one that keeps every mode bounded at every encoder of the table; it is a decade below the
+//! 785 rad/s Nyquist rate of 4 ms, so the ZOH model of the torque is accurate, and well above the
+//! c1 = 2 rad/s of the sliding surface. The law and every estimator use this velocity; the
+//! position stays the measured one.
 
 use super::rigid_shaft::RigidShaft;
 use crate::plant::BallScrew;

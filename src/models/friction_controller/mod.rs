@@ -111,6 +111,8 @@ fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
             rate: get(Var::map_rate),
             leakage: get(Var::map_leakage),
         },
+        velocity_source: integer("velocity_source", get(Var::velocity_source))?,
+        velocity_observer_bandwidth: get(Var::velocity_observer_bandwidth),
     })
 }
 
@@ -249,6 +251,7 @@ impl Model for FrictionController {
             (Var::U_hat, output.u_hat),
             (Var::T_dob, output.t_dob),
             (Var::T_map, output.t_map),
+            (Var::qdot_hat, output.qdot_hat),
         ];
         if let Some((var, value)) = served.iter().find(|(_, value)| !value.is_finite()) {
             return Err(format!(
