@@ -3,6 +3,7 @@
   run    one scenario (mode x case), all traces to a CSV
   study  the paper's simulation study: 3 modes x 2 cases for each master x computation_delay,
          and the friction step; summary tables, traces, figures
+  sensing  the loop on the encoder reading q_meas: modes 0-5 x encoder x velocity source x case
   bench  where the time goes: the same loop over the real and the inert FMUs, and the figures
 """
 
@@ -89,6 +90,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", type=Path, default=Path("results"), help="output directory (default results)")
     s.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     s.add_argument("--no-traces", action="store_true", help="skip the per-run trace CSVs")
+    s.add_argument("--no-sensing", action="store_true", help="skip the sensing rows and the RFNN learning rows")
+
+    q = sub.add_parser("sensing", help="the loop closed on plant.q_meas: modes 0-5 x encoder_counts x "
+                                       "velocity_source 1, 2 x case 1, 2 (sensing.md, sensing.csv, a figure)")
+    common(q)
+    q.add_argument("--out", type=Path, default=Path("results"), help="output directory (default results)")
+    q.add_argument("--no-figures", action="store_true", help="skip the figure")
 
     b = sub.add_parser("bench", help="time the loop over the real and the inert FMUs, and the figures")
     common(b)
@@ -120,8 +128,18 @@ def cmd_study(args, parser) -> int:
     _check_fmus(parser, PLANT_FMU, CONTROLLER_FMU)
     result = S.study(stop=args.stop, step=args.step, out=args.out, figures=not args.no_figures,
                      traces_csv=not args.no_traces, masters=args.masters, delays=args.delays,
-                     friction_step=not args.no_friction_step)
+                     friction_step=not args.no_friction_step, sensing=not args.no_sensing)
     print(result["markdown"], end="")
+    return 0
+
+
+def cmd_sensing(args, parser) -> int:
+    _check_fmus(parser, PLANT_FMU, CONTROLLER_FMU)
+    from . import sensing as SN
+    result = SN.sensing(stop=args.stop, step=args.step, out=args.out, figures=not args.no_figures,
+                        progress=sys.stderr)
+    print(result["markdown"], end="")
+    print(f"sensing: {len(result['rows'])} runs in {result['wall']:.2f} s", file=sys.stderr)
     return 0
 
 
@@ -176,4 +194,4 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     sub = {a.dest: a for a in parser._actions if isinstance(a, argparse._SubParsersAction)}["command"]
-    return {"run": cmd_run, "study": cmd_study, "bench": cmd_bench}[args.command](args, sub.choices[args.command])
+    return {"run": cmd_run, "study": cmd_study, "sensing": cmd_sensing, "bench": cmd_bench}[args.command](args, sub.choices[args.command])

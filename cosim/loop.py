@@ -1,5 +1,5 @@
 """The closed loop of the interface contract: plant.q -> ctrl.q, plant.qdot -> ctrl.qdot,
-ctrl.u -> plant.u, one communication step for both."""
+ctrl.u -> plant.u, one communication step for both (or plant.q_meas -> ctrl.q, for sensing)."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
                 plant_values: dict | None = None, controller_values: dict | None = None,
                 scheme: str = "gauss-seidel", plant_fmu=PLANT_FMU, controller_fmu=CONTROLLER_FMU,
                 plant_outputs=PLANT_OUTPUTS, controller_outputs=CONTROLLER_OUTPUTS,
-                points=None, changes: dict | None = None) -> dict:
+                points=None, changes: dict | None = None, position_output: str = "q") -> dict:
     """Runs the loop from 0 to `stop` and returns {"time": ..., "plant.q": ..., "ctrl.u": ...}.
 
     scheme "gauss-seidel": at t_k the controller reads the plant's outputs at t_k and the
@@ -45,6 +45,10 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
 
     `points`: the communication points t_0 < t_1 < ... to use instead of k*step (another
     master's time grid, to reproduce it exactly); `stop` and `step` are then ignored.
+
+    `position_output`: the plant output wired to ctrl.q: "q" (the contract's loop) or "q_meas"
+    (the encoder reading, q quantised by the plant's encoder_counts; with the controller's
+    velocity_source 1 or 2 its qdot input is then ignored). It must be in `plant_outputs`.
 
     `changes`: {time: {"plant.T_c": 0.176, "ctrl.beta": 40, ...}}, parameters tuned during
     the run. Each group is set (fmi2SetReal/fmi2SetInteger on the live instances) at the
@@ -74,7 +78,7 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
         ctrl_out = ctrl.reals(controller_outputs)
         ctrl_in = ctrl.reals(["q", "qdot"])
         plant_in = plant.reals(["u"])
-        iq, iqd = plant_outputs.index("q"), plant_outputs.index("qdot")
+        iq, iqd = plant_outputs.index(position_output), plant_outputs.index("qdot")
         iu = controller_outputs.index("u")
         traces = np.empty((n + 1, 1 + len(plant_outputs) + len(controller_outputs)))
         for k in range(n + 1):

@@ -372,11 +372,12 @@ def write_friction_step_csv(path, step_runs: list[StepRun], stop: float) -> Path
 def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool = True,
           traces_csv: bool = True, progress=sys.stderr, period: float = REFERENCE_PERIOD,
           plant_values: dict | None = None, controller_values: dict | None = None,
-          masters=MASTERS, delays=DELAYS, friction_step: bool = True) -> dict:
+          masters=MASTERS, delays=DELAYS, friction_step: bool = True, sensing: bool = True) -> dict:
     """3 modes x 2 cases for each master x computation_delay, then the friction step (when
     `friction_step` and stop >= FS.shortest_stop()). Writes into `out`: summary.md,
     summary.csv, friction_step.csv, runs/<master>_delay<d>/case<C>_<mode>.csv,
-    runs/friction_step/<mode>.csv and figures/*.png. Returns {"runs": [...], "step_runs":
+    runs/friction_step/<mode>.csv and figures/*.png; with `sensing`, a few rows of the sensing
+    table (cosim.sensing.STUDY_ROWS, sensing.csv) and the RFNN learning rows. Returns {"runs": [...], "step_runs":
     [...], "markdown": str, "timing": {...}, "files": [...]}. Progress lines go to
     `progress` (None: silent)."""
     out = Path(out)
@@ -426,10 +427,26 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
         say(f"friction step skipped: it needs --stop >= {FS.shortest_stop():g} s")
     timing["runs"] = sum(r.wall for r in runs) + sum(s.run.wall for s in step_runs)
 
+    sensing_rows, sensing_runs, learning_runs = [], {}, {}
+    if sensing:
+        from . import sensing as SN
+        for c, m, n, src in SN.STUDY_ROWS:
+            run = SN.run_sensing(c, m, n, src, stop=stop, step=step)
+            sensing_rows.append(SN.sensing_row(c, m, n, src, run))
+            sensing_runs[(c, m, n, src)] = run
+            say(f"sensing: case {c} {MODES[m]:<8} {n} counts, {SN.SOURCE_TEXT[src]:<10} ... {run.wall:.2f} s")
+        learning_runs = SN.rfnn_learning_runs(stop=stop, step=step)
+        say(f"RFNN learning: case 2, two runs ... {sum(r.wall for r in learning_runs.values()):.2f} s")
+        timing["runs"] += sum(r.wall for r in sensing_runs.values()) + sum(r.wall for r in learning_runs.values())
+
     markdown = summary_markdown(runs, stop, step, period)
     if step_runs:
         markdown += "\n" + friction_step_markdown(step_runs, stop)
         files.append(write_friction_step_csv(out / "friction_step.csv", step_runs, stop))
+    if sensing:
+        markdown += "\n" + SN.sensing_markdown(sensing_rows, stop)
+        markdown += "\n" + SN.rfnn_learning_markdown(learning_runs, stop, period)
+        files.append(SN.write_sensing_csv(out / "sensing.csv", sensing_rows))
     (out / "summary.md").write_text(markdown)
     files += [out / "summary.md", write_summary_csv(out / "summary.csv", runs)]
 
@@ -437,6 +454,11 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
     if figures:
         t0 = time.perf_counter()
         figs = _write_figures(runs, step_runs, out / "figures", period)
+        if sensing:
+            ideal = next((r for r in runs if r.setting == PAPER_SETTING and (r.case, r.mode) == (1, 2)), None)
+            kept = {src: sensing_runs[(1, 2, 40_000, src)] for src in (1, 2) if (1, 2, 40_000, src) in sensing_runs}
+            if kept:
+                figs.append(SN.sensing_figure(kept, 40_000, out / "figures" / "sensing_case1_abs_error_log.png", ideal))
         timing["figures"] = time.perf_counter() - t0
         files += figs
         say(f"figures: {len(figs)} PNG in {out / 'figures'} ... {timing['figures']:.2f} s")

@@ -61,7 +61,8 @@ SPECIFIC = {
     "FrictionController": {
         "real_param": "J",
         "int_param": "mode",
-        "new_values": {"mode": 1, "reference": 0, "rfnn_learning_signal": 1, "computation_delay": 1},
+        "new_values": {"mode": 1, "reference": 0, "rfnn_learning_signal": 1, "computation_delay": 1,
+                       "velocity_source": 2},
     },
 }
 

@@ -62,10 +62,13 @@ BAD = [("mode", 6), ("mode", -1), ("reference", 2), ("reference", -1), ("sample_
        ("sigma1", 0.0), ("sigma1", -1.0), ("J", 0.0), ("J", -0.246), ("sigma0", 0.0),
        ("sigma2", -0.1), ("T_c", 0.0), ("T_s", 0.05), ("qdot_s", 0.0), ("stribeck_exponent", 0.0),
        ("rfnn_learning_signal", 2), ("rfnn_learning_signal", -1), ("dob_bandwidth", 0.0), ("pid_kp", -1.0),
-       ("map_velocity_range", 0.0), ("map_rate", -1.0), ("map_leakage", -1.0)]
+       ("map_velocity_range", 0.0), ("map_rate", -1.0), ("map_leakage", -1.0),
+       ("velocity_source", 3), ("velocity_source", -1), ("velocity_observer_bandwidth", 0.0),
+       ("velocity_observer_bandwidth", -50.0)]
 REAL_PARAMS = ["sample_period", "J", "sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s",
                "stribeck_exponent", "c1", "c2", "beta", "k1", "eta", "u_max", "rfnn_e_scale",
-               "rfnn_edot_scale", "rfnn_lr_w", "rfnn_lr_m", "rfnn_lr_sigma", "rfnn_lr_r"]
+               "rfnn_edot_scale", "rfnn_lr_w", "rfnn_lr_m", "rfnn_lr_sigma", "rfnn_lr_r",
+               "velocity_observer_bandwidth"]
 BAD += [(p, v) for p in REAL_PARAMS for v in (NAN, INF, -INF)]
 
 
