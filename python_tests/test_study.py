@@ -221,8 +221,17 @@ def test_study_prints_progress_and_the_table(short_study):
                   "RMS u [N.m]", "max abs(du) after 1 s [N.m]"):
         assert f" {title} " in header, title
     # Padded: every line of the table has the same length, so it reads as a table in a terminal.
-    table = [line for line in p.stdout.splitlines() if line.startswith("|")]
+    lines = p.stdout.splitlines()
+    start = lines.index(header)
+    table = lines[start:start + 2 + len(ROWS)]
+    assert all(line.startswith("|") for line in table)
     assert len({len(line) for line in table}) == 1
+    # The sensing rows and the RFNN learning rows follow, each table padded alike.
+    for title in ("| case | mode ", "| RFNN "):
+        head = next(i for i, line in enumerate(lines) if line.startswith(title))
+        block = [line for line in lines[head:] if line.startswith("|")][:2 + (6 if "case" in title else 2)]
+        assert len({len(line) for line in block}) == 1, title
+    assert "sensing: case 1 SOB+RFNR 40000 counts, observer" in " ".join(p.stderr.split())
 
 
 def test_study_writes_summary_md_and_csv(short_study):
@@ -382,3 +391,38 @@ def test_full_study_friction_step(full_study, tmp_path):
                                 {k: s.settled.traces for k, s in steps.items()}, FS.STEP_TIME,
                                 tmp_path / "friction_step.png")
     assert_readable_png(path)
+
+
+# ---- sensing: the loop on plant.q_meas -----------------------------------------------------
+
+def test_loop_on_q_meas_of_an_ideal_encoder_is_the_contract_loop():
+    """position_output="q_meas" with encoder_counts = 0 (q_meas = q) is the default loop bit for bit."""
+    from cosim.loop import closed_loop
+    a = closed_loop(stop=2.0, mode=2, case=2)
+    b = closed_loop(stop=2.0, mode=2, case=2, position_output="q_meas")
+    for key in a:
+        if key != "messages":
+            assert np.array_equal(a[key], b[key]), key
+
+
+def test_loop_on_q_meas_uses_the_encoder_and_the_velocity_source():
+    from cosim import sensing as SN
+    ideal = SN.run_sensing(1, 1, 0, 2, stop=4.0)
+    coarse = SN.run_sensing(1, 1, 4000, 2, stop=4.0)
+    q_meas, res = coarse.traces["plant.q_meas"], 2 * np.pi / 4000
+    assert np.allclose(q_meas / res, np.round(q_meas / res), atol=1e-6)  # whole counts
+    assert np.all((coarse.traces["plant.q"] - q_meas >= -1e-12) & (coarse.traces["plant.q"] - q_meas < res))
+    # Coarser encoder, larger error; both bounded by the observer (no runaway).
+    assert ideal.metrics["rms_e"] < coarse.metrics["rms_e"] < 10 * SN.quantisation_floor(4000)
+
+
+def test_sensing_command_writes_its_table_and_figure(tmp_path):
+    p = cosim("sensing", "--stop", 1, "--out", tmp_path, timeout=300)
+    assert p.returncode == 0, p.stderr
+    rows = summary_rows(tmp_path / "sensing.csv")
+    assert len(rows) == 2 * 6 * 4 * 2
+    assert {(r["encoder_counts"], r["velocity_source"]) for r in rows} == {
+        (str(n), str(s)) for n in (0, 40000, 10000, 4000) for s in (1, 2)}
+    assert all(np.isfinite(float(r["rms_e_rad"])) for r in rows)
+    assert (tmp_path / "sensing.md").read_text() in p.stdout
+    assert_readable_png(tmp_path / "figures" / "sensing_case1_abs_error_log.png")
