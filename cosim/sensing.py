@@ -110,19 +110,22 @@ def rfnn_learning_markdown(runs: dict, stop: float, period: float = REFERENCE_PE
     return intro + "\n\n" + S.markdown_table(headers, cells, text_columns=1)
 
 
-def sensing_figure(runs: dict, counts: int, path: Path, ideal=None) -> Path:
-    """|e| on a log axis for one case and mode: each velocity source at `counts`, the ideal loop,
-    and the floor res/2. `runs`: {velocity_source: Run}."""
+def sensing_figure(runs: dict, counts: int, path: Path, ideal=None, sob=None) -> Path:
+    """|e| on a log axis for SOB+RFNR in case 1: each velocity source at `counts` (`runs`:
+    {velocity_source: Run}), SOB with the observer (`sob`), the ideal loop, the floor res/2."""
     from . import figures as F
     plt = F.plt
-    fig, (ax,) = F._figure(1, f"Sensing: SOB+RFNR, case 1, {counts} counts: the loop on q_meas")
+    fig, (ax,) = F._figure(1, f"Sensing: SOB+RFNR (and SOB), case 1, {counts} counts: the loop on q_meas")
     colors = {1: "tab:orange", 2: "tab:green"}
     for source, run in runs.items():
         ax.semilogy(run.traces["time"], F._abs_for_log(tracking_error(run.traces)), color=colors[source], lw=0.6,
-                    label=f"{SOURCE_TEXT[source]} (RMS {run.metrics['rms_e']:.2e} rad)")
+                    label=f"SOB+RFNR, {SOURCE_TEXT[source]} (RMS {run.metrics['rms_e']:.2e} rad)")
+    if sob is not None:
+        ax.semilogy(sob.traces["time"], F._abs_for_log(tracking_error(sob.traces)), color="tab:blue", lw=0.6,
+                    label=f"SOB, observer (RMS {sob.metrics['rms_e']:.2e} rad)")
     if ideal is not None:
         ax.semilogy(ideal.traces["time"], F._abs_for_log(tracking_error(ideal.traces)), color="0.5", lw=0.6,
-                    label=f"ideal sensor, qdot input (RMS {ideal.metrics['rms_e']:.2e} rad)")
+                    label=f"SOB+RFNR, ideal sensor, qdot input (RMS {ideal.metrics['rms_e']:.2e} rad)")
     ax.axhline(quantisation_floor(counts), color="k", ls="--", lw=1.0, label="floor res/2")
     ax.set_ylabel("abs(q_d - q) [rad]")
     del plt
@@ -136,13 +139,15 @@ def sensing(stop: float = 40.0, step: float = 0.004, out="results", modes=tuple(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    rows, kept = [], {}
+    rows, kept, sob = [], {}, None
     combos = [(c, m, n, s) for c in cases for m in modes for n in encoders for s in sources]
     for i, (c, m, n, s) in enumerate(combos, 1):
         run = run_sensing(c, m, n, s, stop=stop, step=step)
         rows.append(sensing_row(c, m, n, s, run))
         if (c, m, n) == (1, 2, 40_000):
             kept[s] = run
+        if (c, m, n, s) == (1, 1, 40_000, 2):
+            sob = run
         if progress is not None:
             print(f"sensing {i}/{len(combos)}: case {c} {ALL_MODES[m]:<8} {n:>5} counts {SOURCE_TEXT[s]:<10} "
                   f"RMS e {rows[-1]['rms_e']:.3e} ... {run.wall:.2f} s", file=progress, flush=True)
@@ -152,5 +157,5 @@ def sensing(stop: float = 40.0, step: float = 0.004, out="results", modes=tuple(
     if figures and kept:
         (out / "figures").mkdir(exist_ok=True)
         ideal = S.run_scenario(2, 1, stop=stop, step=step)
-        files.append(sensing_figure(kept, 40_000, out / "figures" / "sensing_case1_abs_error_log.png", ideal))
+        files.append(sensing_figure(kept, 40_000, out / "figures" / "sensing_case1_abs_error_log.png", ideal, sob))
     return {"rows": rows, "markdown": markdown, "files": files, "wall": time.perf_counter() - t0}

@@ -458,7 +458,8 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
             ideal = next((r for r in runs if r.setting == PAPER_SETTING and (r.case, r.mode) == (1, 2)), None)
             kept = {src: sensing_runs[(1, 2, 40_000, src)] for src in (1, 2) if (1, 2, 40_000, src) in sensing_runs}
             if kept:
-                figs.append(SN.sensing_figure(kept, 40_000, out / "figures" / "sensing_case1_abs_error_log.png", ideal))
+                figs.append(SN.sensing_figure(kept, 40_000, out / "figures" / "sensing_case1_abs_error_log.png", ideal,
+                                              sensing_runs.get((1, 1, 40_000, 2))))
         timing["figures"] = time.perf_counter() - t0
         files += figs
         say(f"figures: {len(figs)} PNG in {out / 'figures'} ... {timing['figures']:.2f} s")
