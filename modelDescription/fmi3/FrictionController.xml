@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="FrictionController" instantiationToken="{68561051-4b81-bf38-0d47-cf0571409541}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="FrictionController" instantiationToken="{0aee649f-4d32-e4a5-0616-7804ccb01a0c}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="true" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -47,7 +47,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="20" stepSize="0.004"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="48" causality="independent" variability="continuous" description="Simulation time" unit="s"/>
+    <Float64 name="time" valueReference="51" causality="independent" variability="continuous" description="Simulation time" unit="s"/>
     <Float64 name="q" valueReference="0" causality="input" variability="continuous" description="Measured position" unit="rad" start="0.0"/>
     <Float64 name="qdot" valueReference="1" causality="input" variability="continuous" description="Measured velocity" unit="rad/s" start="0.0"/>
     <Float64 name="q_ref" valueReference="2" causality="input" variability="continuous" description="External reference position, used when reference = 0" unit="rad" start="0.0"/>
@@ -96,6 +96,9 @@
     <Float64 name="map_leakage" valueReference="45" causality="parameter" variability="fixed" initial="exact" description="Mode 5: leakage of the friction map&apos;s weights (&gt;= 0)" unit="1/s" start="1.0"/>
     <Float64 name="T_dob" valueReference="46" causality="output" variability="discrete" initial="calculated" description="Mode 3: disturbance observer estimate of every torque the nominal rigid body misses" unit="N.m"/>
     <Float64 name="T_map" valueReference="47" causality="output" variability="discrete" initial="calculated" description="Mode 5: learned friction map F_map(qdot_d)" unit="N.m"/>
+    <Int32 name="velocity_source" valueReference="48" causality="parameter" variability="fixed" initial="exact" description="Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the mode&apos;s friction estimate, corrected by the q input. With 1 and 2 the qdot input is ignored" min="0" max="2" start="0"/>
+    <Float64 name="velocity_observer_bandwidth" valueReference="49" causality="parameter" variability="fixed" initial="exact" description="velocity_source = 2: the observer&apos;s triple pole (&gt; 0)" unit="rad/s" start="50.0"/>
+    <Float64 name="qdot_hat" valueReference="50" causality="output" variability="discrete" initial="calculated" description="Velocity the law used: the qdot input (velocity_source = 0) or its estimate" unit="rad/s"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="5" dependencies="0 1 2 3 4"/>
@@ -108,6 +111,7 @@
     <Output valueReference="12" dependencies=""/>
     <Output valueReference="46" dependencies="0 1 2 3"/>
     <Output valueReference="47" dependencies="3 4"/>
+    <Output valueReference="50" dependencies="0 1"/>
     <InitialUnknown valueReference="5" dependencies="0 1 2 3 4 13 14 16 17 18 19 20 21 22 23 24 25 26 27 29 30 31 36"/>
     <InitialUnknown valueReference="6" dependencies="2 14"/>
     <InitialUnknown valueReference="7" dependencies="0 2 14"/>
@@ -118,5 +122,6 @@
     <InitialUnknown valueReference="12" dependencies=""/>
     <InitialUnknown valueReference="46" dependencies="0 1 2 3"/>
     <InitialUnknown valueReference="47" dependencies="3 4"/>
+    <InitialUnknown valueReference="50" dependencies="0 1"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,7 +1,7 @@
 //! Where the controller's velocity comes from (interface parameter `velocity_source`): the
 //! qdot input, a backward difference of the position input, or a model-based observer. Beyond
 //! the paper: the paper's simulations use the exact velocity; its experiment had an encoder, and
-//! PAPER_NOTES warns that a velocity differentiated from a 10000-count encoder ruins the
+//! docs/paper-notes.md warns that a velocity differentiated from a 10000-count encoder ruins the
 //! observer of eqs. 37-38.
 //!
 //! **Backward difference** (`velocity_source = 1`): `v_k = (q_k - q_k-1)/h`, and 0 at the first
