@@ -205,6 +205,7 @@ class Instance:
                  callbacks="struct", resource=None):
         self.fmu = fmu
         self.lib = fmu.lib
+        self.logger = logger
         self.cb, self.env, self.records = make_callbacks(logger)
         guid = fmu.guid.encode() if guid is None else guid
         if resource is None:

@@ -174,6 +174,7 @@ class Instance3:
         self.fmu = fmu
         self.lib = fmu.lib
         self.event_mode_used = event_mode_used
+        self.logger = logger
         self.env, self.records = new_environment(name)
         token = fmu.token.encode() if token is None else token
         if resource is None:

@@ -48,6 +48,9 @@ class Model:
         self.stop = None
         self.taint_params = False  # parameters far from plausible: exitInitializationMode may fail
         self.taint_inputs = False  # absurd finite inputs: doStep / getReal may fail
+        # the controller's computation_delay is 1 (start 0): then absurd inputs set before the end of
+        # initialisation may make the first command non-finite, refused by exitInitializationMode
+        self.delay1 = False
 
     def snapshot(self):
         return dict(vars(self))
@@ -62,6 +65,25 @@ class Model:
 
 class Violation(Exception):
     pass
+
+
+def computation_delay_1(fmu, vrs, vals, before):
+    """Whether computation_delay is 1 after a successful set of the Integer/Int32 `vrs` to `vals`."""
+    var = fmu.vars.get("computation_delay")
+    for vr, x in zip(vrs, vals):
+        if var is not None and vr == var.valueReference:
+            before = x == 1
+    return before
+
+
+def first_command_refused(inst, m, fn):
+    """A refused exitInitializationMode of a model whose only taint is absurd inputs with
+    computation_delay = 1 must be that refusal (a non-finite first command), saying so."""
+    if m.taint_params or getattr(inst, "logger", "proxy") != "proxy":
+        return
+    if not any("with computation_delay = 1 the first command" in e for e in inst.errors()[-1:]):
+        raise Violation(f"{fn} refused (computation_delay = 1, absurd inputs) without naming the first command: "
+                        f"{inst.errors()[-1:]}")
 
 
 class Fuzzer:
@@ -214,9 +236,12 @@ class Fuzzer:
     def do_ExitInitializationMode(self, rng, inst, m, handles, log):
         s = inst.exit()
         self.record("fmi2ExitInitializationMode", s, log, "fmi2ExitInitializationMode")
-        if self.expect("fmi2ExitInitializationMode", m, s, True, uncertain=m.taint_params):
+        first_command = m.delay1 and m.taint_inputs
+        if self.expect("fmi2ExitInitializationMode", m, s, True, uncertain=m.taint_params or first_command):
             m.state = T.COMPLETE
             m.time = m.start
+        elif s == ERROR and T.legal("fmi2ExitInitializationMode", m.state):
+            first_command_refused(inst, m, "fmi2ExitInitializationMode")
 
     def do_Terminate(self, rng, inst, m, handles, log):
         s = inst.terminate()
@@ -258,8 +283,9 @@ class Fuzzer:
         uncertain = outputs and (m.tainted or m.state == T.ERROR)
         if self.expect("fmi2GetReal", m, s, valid, uncertain=uncertain or m.state == T.ERROR):
             for v, x in zip(vrs, vals):
-                if fmu.by_vr[v].causality == "output" and math.isnan(x):
-                    raise Violation(f"fmi2GetReal({vrs}) returned OK with NaN for output {fmu.by_vr[v].name}")
+                if fmu.by_vr[v].causality in ("output", "local") and math.isnan(x):
+                    raise Violation(f"fmi2GetReal({vrs}) returned OK with NaN for {fmu.by_vr[v].causality} "
+                                    f"{fmu.by_vr[v].name}")
 
     def do_GetInteger(self, rng, inst, m, handles, log):
         fmu = self.fmu
@@ -403,6 +429,7 @@ class Fuzzer:
         self.record("fmi2SetInteger", s, log, f"fmi2SetInteger({vrs}, {vals})")
         if self.expect("fmi2SetInteger", m, s, valid):
             m.taint_params |= taint
+            m.delay1 = computation_delay_1(fmu, vrs, vals, m.delay1)
 
     def do_DoStep(self, rng, inst, m, handles, log):
         fmu = self.fmu

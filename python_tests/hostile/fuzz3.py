@@ -28,12 +28,14 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
 from hostile import fmi, fmi3, table3 as T  # noqa: E402
 from hostile.fmi import OK, WARNING, ERROR, sname  # noqa: E402
+from hostile.fuzz import Violation, computation_delay_1, first_command_refused  # noqa: E402
 
 NAN, INF = float("nan"), float("inf")
 PLAUSIBLE_INT = {"encoder_counts": [0, 1000, 4096], "mode": [0, 1, 2, 3, 4, 5], "reference": [0, 1],
                  "rfnn_seed": [0, 1, 7], "rfnn_learning_signal": [0, 1], "computation_delay": [0, 1]}
 IMPLAUSIBLE_INT = [-1, 6, 2**31 - 1, -2**31]
 PLAUSIBLE_INPUT = {"plant3": 3.0, "ctrl3": 0.5}
+CALCULATED = ("output", "local")
 
 
 class Model:
@@ -45,6 +47,7 @@ class Model:
         self.stop = None
         self.taint_params = False
         self.taint_inputs = False
+        self.delay1 = False  # the controller's computation_delay is 1 (start 0; see fuzz.Model)
 
     def snapshot(self):
         return dict(vars(self))
@@ -55,10 +58,6 @@ class Model:
     @property
     def tainted(self):
         return self.taint_params or self.taint_inputs
-
-
-class Violation(Exception):
-    pass
 
 
 def tuned(fmu, v, factor):
@@ -221,8 +220,14 @@ class Fuzzer:
         return self.expect(fn, m, s, True, uncertain=uncertain)
 
     def do_exit_init(self, rng, inst, m, handles, log):
-        if self._simple("fmi3ExitInitializationMode", rng, inst, m, log, uncertain=m.taint_params):
+        fn = "fmi3ExitInitializationMode"
+        s = inst.call(fn)
+        self.record(fn, s, log, fn)
+        # Refused also with computation_delay = 1 and absurd inputs: a non-finite first command.
+        if self.expect(fn, m, s, True, uncertain=m.taint_params or (m.delay1 and m.taint_inputs)):
             m.state, m.time = T.after_exit(m.event_mode_used), m.start
+        elif s == ERROR and T.legal(fn, m.state, m.event_mode_used):
+            first_command_refused(inst, m, fn)
 
     def do_enter_event(self, rng, inst, m, handles, log):
         if self._simple("fmi3EnterEventMode", rng, inst, m, log):
@@ -323,12 +328,15 @@ class Fuzzer:
         out = fmi3.doubles([0.0] * max(len(vrs), nv))
         s = inst.call("fmi3GetFloat64", fmi3.uints(vrs), len(vrs), out, nv)
         self.record("fmi3GetFloat64", s, log, f"fmi3GetFloat64({vrs}, nValues={nv})")
-        outputs = any(v in fmu.by_vr and fmu.by_vr[v].causality == "output" for v in vrs)
+        # Outputs and calculated locals (the plant's state derivatives) need a model the
+        # parameters and inputs allow; neither may be NaN with fmi3OK.
+        outputs = any(v in fmu.by_vr and fmu.by_vr[v].causality in CALCULATED for v in vrs)
         uncertain = outputs and (m.tainted or m.state == T.ERROR)
         if self.expect("fmi3GetFloat64", m, s, valid and ok_n, uncertain=uncertain):
             for v, x in zip(vrs, list(out)):
-                if fmu.by_vr[v].causality == "output" and math.isnan(x):
-                    raise Violation(f"fmi3GetFloat64({vrs}) returned OK with NaN for output {fmu.by_vr[v].name}")
+                if fmu.by_vr[v].causality in CALCULATED and math.isnan(x):
+                    raise Violation(f"fmi3GetFloat64({vrs}) returned OK with NaN for {fmu.by_vr[v].causality} "
+                                    f"{fmu.by_vr[v].name}")
 
     def do_set_float64(self, rng, inst, m, handles, log):
         fmu = self.fmu
@@ -423,6 +431,7 @@ class Fuzzer:
         self.record("fmi3SetInt32", s, log, f"fmi3SetInt32({vrs}, {vals}, nValues={nv})")
         if self.expect("fmi3SetInt32", m, s, valid and ok_n):
             m.taint_params |= taint
+            m.delay1 = computation_delay_1(fmu, vrs, vals, m.delay1)
 
     def do_other_types(self, rng, inst, m, handles, log):
         t = rng.choice([x for x in fmi3.VALUE_TYPES + ["Binary"] if x not in ("Float64", "Int32")])
@@ -475,10 +484,10 @@ class Fuzzer:
         h, snap = rng.choice(handles)
         s = inst.call("fmi3SetFMUState", h)
         self.record("fmi3SetFMUState", s, log, f"fmi3SetFMUState(state of {snap['state']} t={snap['time']})")
-        # Known FMU bug, pinned by the probe ctrl3.fmi3.own_state_restorable: a state saved after
-        # absurd inputs (computation_delay = 1, qdot = -1e308) is refused by fmi3SetFMUState. Taken
-        # as uncertain here so that the fuzzer goes on looking for other faults.
-        if self.expect("fmi3SetFMUState", m, s, True, uncertain=snap["taint_inputs"]):
+        # A state the FMU saved is one it restores (probe ctrl3.fmi3.own_state_restorable; the
+        # state after absurd inputs with computation_delay = 1 is no longer reachable: such an
+        # initialisation is refused at fmi3ExitInitializationMode).
+        if self.expect("fmi3SetFMUState", m, s, True):
             m.restore(snap)
 
     def do_free_state(self, rng, inst, m, handles, log):

@@ -178,9 +178,20 @@ def state_matrix(state):
             status, extra = call_valid(inst, fn, t, st)
             if not T.legal(fn, state, inst.event_mode_used):
                 n_illegal += 1
-                why = "not provided" if fn in T.UNSUPPORTED else "illegal in this state"
+                me_only = T.model_exchange_only(fmu.key, fn)
+                why = ("Model Exchange only" if me_only else
+                       "not provided" if fn in T.UNSUPPORTED else "illegal in this state")
                 if ctx.refused(inst, status, f"{what} ({why})"):
-                    if fn in T.UNSUPPORTED:
+                    if me_only and st in T.ME_PHASES[fn]:
+                        ctx.check(any(fn in m and "a Model Exchange function, but the instance was instantiated "
+                                      "for Co-Simulation" in m for m in inst.errors()),
+                                  f"{what}: the message does not say it is a Model Exchange function on a "
+                                  f"Co-Simulation instance: {inst.dump(1)}")
+                    elif me_only:
+                        ctx.check(any(fn in m and f"illegal call sequence: not allowed in state {st}" in m
+                                      for m in inst.errors()),
+                                  f"{what}: the message does not say 'illegal call sequence' in {st}: {inst.dump(1)}")
+                    elif fn in T.UNSUPPORTED:
                         ctx.check(any("not supported" in m and fn in m for m in inst.errors()),
                                   f"{what}: the message does not say '{fn}: not supported': {inst.dump(1)}")
                     elif fn in T.EVENT_MODE_ONLY and st in T.LEGAL[fn]:
@@ -253,13 +264,40 @@ def version_and_instantiation(ctx):
         ctx.check(fmu.lib.fmi3DoStep(c, 0.0, 0.004, True, None, None, None, None) == ERROR,
                   "fmi3DoStep with NULL out-pointers in Instantiated, NULL logger")
         fmu.lib.fmi3FreeInstance(c)
-    # the other interface types: NULL with a message
-    for fn, args in (("fmi3InstantiateModelExchange", [False, False, env, fmi3._LOGGER]),
-                     ("fmi3InstantiateScheduledExecution", [False, False, env, fmi3._LOGGER, None, None, None])):
-        records.clear()
-        c = getattr(fmu.lib, fn)(b"x", fmu.token.encode(), None, *args)
-        ctx.check(not c, f"{fn} returned an instance")
-        ctx.check(any("Co-Simulation" in m.decode() for _, _, _, m in records), f"{fn}: no message: {records}")
+    # Model Exchange: the plant provides it (an instance, no error), the controller does not (NULL
+    # with a message); the modelDescription says the same.
+    me = fmu.key in T.MODEL_EXCHANGE_MODELS
+    ctx.check((fmu.md.modelExchange is not None) == me,
+              f"modelDescription declares ModelExchange = {fmu.md.modelExchange is not None}, expected {me}")
+    records.clear()
+    c = fmu.lib.fmi3InstantiateModelExchange(b"x", fmu.token.encode(), None, False, False, env, fmi3._LOGGER)
+    if me:
+        ctx.check(bool(c) and not any(s >= ERROR for _, s, _, _ in records),
+                  f"fmi3InstantiateModelExchange returned {'an instance' if c else 'NULL'}, messages {records}")
+        if c:
+            n = c_size_t(99)
+            ctx.check(fmu.lib.fmi3GetNumberOfContinuousStates(c, byref(n)) == OK and n.value == len(fmu.md.derivatives),
+                      f"fmi3GetNumberOfContinuousStates of the ME instance: {n.value}, "
+                      f"modelDescription has {len(fmu.md.derivatives)} derivatives")
+            records.clear()
+            b, last = c_bool(), c_double()
+            ctx.check(fmu.lib.fmi3DoStep(c, 0.0, 0.004, True, byref(b), byref(b), byref(b), byref(last)) == ERROR
+                      and any(s >= ERROR for _, s, _, _ in records),
+                      f"fmi3DoStep on a Model Exchange instance: not Error with a message: {records}")
+            fmu.lib.fmi3FreeInstance(c)
+    else:
+        ctx.check(not c, "fmi3InstantiateModelExchange returned an instance")
+        ctx.check(any("Co-Simulation" in m.decode() for _, _, _, m in records),
+                  f"fmi3InstantiateModelExchange: no message: {records}")
+        if c:
+            fmu.lib.fmi3FreeInstance(c)
+    # Scheduled Execution: provided by neither, NULL with a message
+    records.clear()
+    c = fmu.lib.fmi3InstantiateScheduledExecution(b"x", fmu.token.encode(), None, False, False, env, fmi3._LOGGER,
+                                                  None, None, None)
+    ctx.check(not c, "fmi3InstantiateScheduledExecution returned an instance")
+    ctx.check(any("Co-Simulation" in m.decode() for _, _, _, m in records),
+              f"fmi3InstantiateScheduledExecution: no message: {records}")
     fmu.lib.fmi3FreeInstance(None)  # ignored
     ctx.check(True, "fmi3FreeInstance(NULL) survived")
 
@@ -557,7 +595,10 @@ def own_state_restorable(ctx):
     finite inputs set before initialisation (accepted) and an initialisation that succeeds,
     fmiGetFMUState then fmiSetFMUState of that very state returns OK -- FMI 3.0 and, for the same
     core, FMI 2.0 (found by fuzz3.py: with computation_delay = 1 and qdot = -1e308,
-    fmiSetFMUState returns Error "saved predictor state is not finite")."""
+    fmiSetFMUState returned Error "saved predictor state is not finite"). Since then the FMU refuses
+    such an initialisation instead: fmiExitInitializationMode returns Error naming the non-finite
+    first command and the instance stays in Initialization Mode (a valid input, then exit, succeeds);
+    that refusal, and only that one, is accepted here."""
     fmu = ctx.fmu
     f2 = fmi.Fmu(ctx.root, fmi3.FMI2_KEY[fmu.key])
     vr3 = {n: v.valueReference for n, v in fmu.vars.items()}
@@ -566,6 +607,9 @@ def own_state_restorable(ctx):
             what = f"computation_delay = {delay}, {name} = {x} before initialisation"
             inst = fmi3.Instance3(fmu)
             st = [inst.set_int32([vr3["computation_delay"]], [delay]), inst.set_float64([vr3[name]], [x])] + inst.init()
+            if st[:-1] == [OK] * (len(st) - 1) and st[-1] == ERROR:
+                st[-1] = first_command_refused(ctx, inst, delay, f"FMI 3.0, {what}", "fmi3ExitInitializationMode",
+                                               lambda: inst.set_float64([vr3[name]], [0.0]), inst.exit)
             if all(s == OK for s in st):
                 s, holder = inst.get_fmu_state()
                 if s == OK:
@@ -577,6 +621,9 @@ def own_state_restorable(ctx):
             i2 = fmi.Instance(f2)
             st = [i2.set_int([f2.vars["computation_delay"].valueReference], [delay]),
                   i2.set_real([f2.vars[name].valueReference], [x])] + i2.init()
+            if st[:-1] == [OK] * (len(st) - 1) and st[-1] == ERROR:
+                st[-1] = first_command_refused(ctx, i2, delay, f"FMI 2.0, {what}", "fmi2ExitInitializationMode",
+                                               lambda: i2.set_real([f2.vars[name].valueReference], [0.0]), i2.exit)
             if all(s == OK for s in st):
                 s, holder = i2.get_fmu_state()
                 if s == OK:
@@ -585,3 +632,18 @@ def own_state_restorable(ctx):
                                f"FMI 2.0, {what}: init OK, fmi2GetFMUstate OK, fmi2SetFMUstate(that state)")
                     i2.free_fmu_state(holder)
             i2.free()
+
+
+def first_command_refused(ctx, inst, delay, what, fn, fix, exit_init):
+    """An exitInitializationMode refused after absurd inputs: only with computation_delay = 1, naming
+    the non-finite first command; the instance is still in Initialization Mode, so a valid input and a
+    second exit succeed. Returns the status of that second exit."""
+    ctx.check(delay == 1 and any(fn in m and "with computation_delay = 1 the first command" in m and "NaN" in m
+                                 for m in inst.errors()),
+              f"{what}: {fn} refused other than for a non-finite first command: {inst.dump(2)}")
+    inst.clear_log()
+    if not ctx.status(inst, fix(), OK, f"{what}: set a valid input after the refused exit"):
+        return ERROR
+    s = exit_init()
+    ctx.status(inst, s, OK, f"{what}: {fn} again after a valid input")
+    return s

@@ -62,6 +62,36 @@ LEGAL = {
     "fmi3ActivateModelPartition": NONE,
 }
 UNSUPPORTED = {f for f, states in LEGAL.items() if not states}
+
+# The plant (model key plant3) also provides Model Exchange (same archive). Its Model Exchange
+# functions exist but refuse a Co-Simulation instance with fmi3Error (never "not supported"): in a
+# state where the ME state table (FMI 3.0.2, section 3.2) does not allow them, as an illegal call
+# sequence; in one where it does, because the instance is a Co-Simulation one. Phases below are
+# those of the ME table that a Co-Simulation instance can be in (ContinuousTimeMode is never
+# reached by one, so the functions legal only there are legal in none of these).
+MODEL_EXCHANGE_MODELS = {"plant3"}
+ME_PHASES = {
+    "fmi3EnterContinuousTimeMode": {EVENT},
+    "fmi3CompletedIntegratorStep": NONE,
+    "fmi3SetTime": {EVENT},
+    "fmi3SetContinuousStates": NONE,
+    **{f: {INIT, EVENT, TERMINATED, ERROR} for f in ("fmi3GetContinuousStateDerivatives", "fmi3GetEventIndicators",
+                                                      "fmi3GetContinuousStates", "fmi3GetNominalsOfContinuousStates")},
+    "fmi3GetNumberOfEventIndicators": ALL,
+    "fmi3GetNumberOfContinuousStates": ALL,
+    "fmi3GetDirectionalDerivative": {INIT, EVENT, TERMINATED},
+}
+assert set(ME_PHASES) <= UNSUPPORTED
+
+
+def unsupported(model):
+    """The functions `model` (a model key) does not provide at all: fmi3Error, 'not supported'."""
+    return UNSUPPORTED - set(ME_PHASES) if model in MODEL_EXCHANGE_MODELS else UNSUPPORTED
+
+
+def model_exchange_only(model, function):
+    """Whether `function` is one of `model`'s Model Exchange functions (refused on a CS instance)."""
+    return model in MODEL_EXCHANGE_MODELS and function in ME_PHASES
 EVENT_MODE_ONLY = {"fmi3EnterEventMode"}
 
 # State after a successful call; None = unchanged. fmi3ExitInitializationMode depends on
