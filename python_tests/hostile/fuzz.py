@@ -24,13 +24,14 @@ import pathlib
 import random
 import sys
 import time
-from ctypes import byref, c_char_p, c_double, c_int, c_size_t, c_void_p
+from ctypes import byref, c_char_p, c_double, c_int, c_void_p
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
 from hostile import fmi, table as T  # noqa: E402
 from hostile.fmi import OK, WARNING, DISCARD, ERROR, sname  # noqa: E402
 from hostile.probes import capability_refusal  # noqa: E402
+from hostile.fuzz_state import FmuStateMoves, Violation  # noqa: E402
 
 NAN, INF = float("nan"), float("inf")
 
@@ -63,10 +64,6 @@ class Model:
         return self.taint_params or self.taint_inputs
 
 
-class Violation(Exception):
-    pass
-
-
 def computation_delay_1(fmu, vrs, vals, before):
     """Whether computation_delay is 1 after a successful set of the Integer/Int32 `vrs` to `vals`."""
     var = fmu.vars.get("computation_delay")
@@ -86,7 +83,13 @@ def first_command_refused(inst, m, fn):
                         f"{inst.errors()[-1:]}")
 
 
-class Fuzzer:
+class Fuzzer(FmuStateMoves):
+    STATE_FUNCTIONS = {"get": "fmi2GetFMUstate", "set": "fmi2SetFMUstate", "free": "fmi2FreeFMUstate",
+                       "size": "fmi2SerializedFMUstateSize", "serialize": "fmi2SerializeFMUstate",
+                       "deserialize": "fmi2DeSerializeFMUstate"}
+    STATE_BYTE = fmi.ctypes_char
+    PROBES_SIZE_OF_NULL = True
+
     def __init__(self, fmu, seed):
         self.fmu = fmu
         self.seed = seed
@@ -526,107 +529,14 @@ class Fuzzer:
                 raise Violation(f"fmi2GetBooleanStatus(fmi2Terminated) = {holder.value}, expected false")
 
     # FMU state
-    def do_GetFMUstate(self, rng, inst, m, handles, log):
-        r = rng.random()
-        if r < 0.05:
-            s = inst.call("fmi2GetFMUstate", None)
-            self.record("fmi2GetFMUstate", s, log, "fmi2GetFMUstate(NULL)")
-            self.expect("fmi2GetFMUstate", m, s, False)
-            return
-        reuse = handles and r < 0.3
-        h = rng.choice(handles)[0] if reuse else c_void_p()
-        s = inst.call("fmi2GetFMUstate", byref(h))
-        self.record("fmi2GetFMUstate", s, log, f"fmi2GetFMUstate({'existing' if reuse else 'new'})")
-        if self.expect("fmi2GetFMUstate", m, s, True):
-            if reuse:
-                for pair in handles:
-                    if pair[0] is h:
-                        pair[1] = m.snapshot()
-            else:
-                if not h.value:
-                    raise Violation("fmi2GetFMUstate returned OK and a NULL state")
-                handles.append([h, m.snapshot()])
+    # The FMU-state moves (hostile/fuzz_state.py), under the names of the FMI 2.0 functions.
+    do_GetFMUstate = FmuStateMoves.state_get
+    do_SetFMUstate = FmuStateMoves.state_set
+    do_FreeFMUstate = FmuStateMoves.state_free
+    do_SerializeFMUstate = FmuStateMoves.state_serialize
 
-    def do_SetFMUstate(self, rng, inst, m, handles, log):
-        if not handles or rng.random() < 0.1:
-            s = inst.call("fmi2SetFMUstate", None)
-            self.record("fmi2SetFMUstate", s, log, "fmi2SetFMUstate(NULL)")
-            self.expect("fmi2SetFMUstate", m, s, False)
-            return
-        h, snap = rng.choice(handles)
-        s = inst.call("fmi2SetFMUstate", h)
-        self.record("fmi2SetFMUstate", s, log, f"fmi2SetFMUstate(state of {snap['state']} t={snap['time']})")
-        if self.expect("fmi2SetFMUstate", m, s, True):
-            m.restore(snap)
-
-    def do_FreeFMUstate(self, rng, inst, m, handles, log):
-        if not handles or rng.random() < 0.15:
-            h = c_void_p()
-            s = inst.call("fmi2FreeFMUstate", byref(h))
-            self.record("fmi2FreeFMUstate", s, log, "fmi2FreeFMUstate(&NULL)")
-            if m.state in T.LEGAL["fmi2FreeFMUstate"] and not capability_refusal(self.fmu, "fmi2FreeFMUstate"):
-                if s not in (OK, ERROR):
-                    raise Violation(f"fmi2FreeFMUstate(&NULL) returned {sname(s)}")
-            return
-        i = rng.randrange(len(handles))
-        h, _ = handles[i]
-        s = inst.call("fmi2FreeFMUstate", byref(h))
-        self.record("fmi2FreeFMUstate", s, log, "fmi2FreeFMUstate")
-        if self.expect("fmi2FreeFMUstate", m, s, True):
-            if h.value:
-                raise Violation("fmi2FreeFMUstate OK but the state pointer was not set to NULL")
-            handles.pop(i)
-
-    def do_SerializeFMUstate(self, rng, inst, m, handles, log):
-        """Size + serialize + deserialize (maybe of a damaged copy)."""
-        fmu = self.fmu
-        if not handles:
-            size = c_size_t(0)
-            s = inst.call("fmi2SerializedFMUstateSize", None, byref(size))
-            self.record("fmi2SerializedFMUstateSize", s, log, "fmi2SerializedFMUstateSize(NULL)")
-            self.expect("fmi2SerializedFMUstateSize", m, s, False)
-            blob = bytes(rng.randrange(256) for _ in range(rng.randint(0, 64)))
-            ds, h2 = inst.deserialize(blob)
-            self.record("fmi2DeSerializeFMUstate", ds, log, f"fmi2DeSerializeFMUstate(random {len(blob)} bytes)")
-            self.expect("fmi2DeSerializeFMUstate", m, ds, False)
-            if ds == OK and h2.value:
-                inst.free_fmu_state(h2)
-            return
-        h, snap = rng.choice(handles)
-        size = c_size_t(0)
-        s = inst.call("fmi2SerializedFMUstateSize", h, byref(size))
-        self.record("fmi2SerializedFMUstateSize", s, log, "fmi2SerializedFMUstateSize")
-        if not self.expect("fmi2SerializedFMUstateSize", m, s, True):
-            return
-        n = size.value
-        buf = (fmi.ctypes_char * max(n, 1))()
-        wrong = rng.random() < 0.1
-        s = inst.call("fmi2SerializeFMUstate", h, buf, n - 1 if wrong and n else n)
-        self.record("fmi2SerializeFMUstate", s, log, f"fmi2SerializeFMUstate(size={'n-1' if wrong else 'n'})")
-        if not self.expect("fmi2SerializeFMUstate", m, s, not wrong):
-            return
-        blob = bytes(buf)[:n]
-        damaged = rng.random() < 0.3
-        if damaged:
-            b = bytearray(blob)
-            how = rng.choice(["truncate", "flip", "extend"])
-            if how == "truncate":
-                b = b[:rng.randrange(len(b))]
-            elif how == "flip":
-                i = rng.randrange(len(b))
-                b[i] ^= 1 << rng.randrange(8)
-            else:
-                b += bytes([rng.randrange(256)])
-            blob = bytes(b)
-        ds, h2 = inst.deserialize(blob)
-        self.record("fmi2DeSerializeFMUstate", ds, log, f"fmi2DeSerializeFMUstate({'damaged' if damaged else 'intact'})")
-        if self.expect("fmi2DeSerializeFMUstate", m, ds, not damaged):
-            if not h2.value:
-                raise Violation("fmi2DeSerializeFMUstate OK and a NULL state")
-            handles.append([h2, dict(snap)])
-        elif ds == OK and h2.value:
-            inst.free_fmu_state(h2)
-
+    def free_of_null_must_succeed_or_fail(self, m):
+        return m.state in T.LEGAL["fmi2FreeFMUstate"] and not capability_refusal(self.fmu, "fmi2FreeFMUstate")
 
 NATURAL = {
     T.INST: ["fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2SetReal", "fmi2SetInteger"],

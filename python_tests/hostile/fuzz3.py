@@ -28,7 +28,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
 from hostile import fmi, fmi3, table3 as T  # noqa: E402
 from hostile.fmi import OK, WARNING, ERROR, sname  # noqa: E402
-from hostile.fuzz import Violation, computation_delay_1, first_command_refused  # noqa: E402
+from hostile.fuzz import computation_delay_1, first_command_refused  # noqa: E402
+from hostile.fuzz_state import FmuStateMoves, Violation  # noqa: E402
 
 NAN, INF = float("nan"), float("inf")
 PLAUSIBLE_INT = {"encoder_counts": [0, 1000, 4096], "mode": [0, 1, 2, 3, 4, 5], "reference": [0, 1],
@@ -72,7 +73,12 @@ def tuned(fmu, v, factor):
     return start * factor
 
 
-class Fuzzer:
+class Fuzzer(FmuStateMoves):
+    STATE_FUNCTIONS = {"get": "fmi3GetFMUState", "set": "fmi3SetFMUState", "free": "fmi3FreeFMUState",
+                       "size": "fmi3SerializedFMUStateSize", "serialize": "fmi3SerializeFMUState",
+                       "deserialize": "fmi3DeserializeFMUState"}
+    STATE_BYTE = c_uint8
+
     def __init__(self, fmu, seed):
         self.fmu = fmu
         self.seed = seed
@@ -454,102 +460,11 @@ class Fuzzer:
         self.expect("fmi3GetNumberOfVariableDependencies", m, s, vr in fmu.float_outputs)
 
     # FMU state
-    def do_get_state(self, rng, inst, m, handles, log):
-        r = rng.random()
-        if r < 0.05:
-            s = inst.call("fmi3GetFMUState", None)
-            self.record("fmi3GetFMUState", s, log, "fmi3GetFMUState(NULL)")
-            self.expect("fmi3GetFMUState", m, s, False)
-            return
-        reuse = handles and r < 0.3
-        h = rng.choice(handles)[0] if reuse else c_void_p()
-        s = inst.call("fmi3GetFMUState", byref(h))
-        self.record("fmi3GetFMUState", s, log, f"fmi3GetFMUState({'existing' if reuse else 'new'})")
-        if self.expect("fmi3GetFMUState", m, s, True):
-            if reuse:
-                for pair in handles:
-                    if pair[0] is h:
-                        pair[1] = m.snapshot()
-            else:
-                if not h.value:
-                    raise Violation("fmi3GetFMUState returned OK and a NULL state")
-                handles.append([h, m.snapshot()])
-
-    def do_set_state(self, rng, inst, m, handles, log):
-        if not handles or rng.random() < 0.1:
-            s = inst.call("fmi3SetFMUState", None)
-            self.record("fmi3SetFMUState", s, log, "fmi3SetFMUState(NULL)")
-            self.expect("fmi3SetFMUState", m, s, False)
-            return
-        h, snap = rng.choice(handles)
-        s = inst.call("fmi3SetFMUState", h)
-        self.record("fmi3SetFMUState", s, log, f"fmi3SetFMUState(state of {snap['state']} t={snap['time']})")
-        # A state the FMU saved is one it restores (probe ctrl3.fmi3.own_state_restorable; the
-        # state after absurd inputs with computation_delay = 1 is no longer reachable: such an
-        # initialisation is refused at fmi3ExitInitializationMode).
-        if self.expect("fmi3SetFMUState", m, s, True):
-            m.restore(snap)
-
-    def do_free_state(self, rng, inst, m, handles, log):
-        if not handles or rng.random() < 0.15:
-            s = inst.call("fmi3FreeFMUState", byref(c_void_p()))
-            self.record("fmi3FreeFMUState", s, log, "fmi3FreeFMUState(&NULL)")
-            if s not in (OK, ERROR):
-                raise Violation(f"fmi3FreeFMUState(&NULL) returned {sname(s)}")
-            return
-        i = rng.randrange(len(handles))
-        h, _ = handles[i]
-        s = inst.call("fmi3FreeFMUState", byref(h))
-        self.record("fmi3FreeFMUState", s, log, "fmi3FreeFMUState")
-        if self.expect("fmi3FreeFMUState", m, s, True):
-            if h.value:
-                raise Violation("fmi3FreeFMUState OK but the state pointer was not set to NULL")
-            handles.pop(i)
-
-    def do_serialize(self, rng, inst, m, handles, log):
-        if not handles:
-            blob = bytes(rng.randrange(256) for _ in range(rng.randint(0, 64)))
-            ds, h2 = inst.deserialize(blob)
-            self.record("fmi3DeserializeFMUState", ds, log, f"fmi3DeserializeFMUState(random {len(blob)} bytes)")
-            self.expect("fmi3DeserializeFMUState", m, ds, False)
-            if ds == OK and h2.value:
-                inst.free_fmu_state(h2)
-            return
-        h, snap = rng.choice(handles)
-        size = c_size_t(0)
-        s = inst.call("fmi3SerializedFMUStateSize", h, byref(size))
-        self.record("fmi3SerializedFMUStateSize", s, log, "fmi3SerializedFMUStateSize")
-        if not self.expect("fmi3SerializedFMUStateSize", m, s, True):
-            return
-        n = size.value
-        buf = (c_uint8 * max(n, 1))()
-        wrong = rng.random() < 0.1
-        s = inst.call("fmi3SerializeFMUState", h, buf, n - 1 if wrong and n else n)
-        self.record("fmi3SerializeFMUState", s, log, f"fmi3SerializeFMUState(size={'n-1' if wrong else 'n'})")
-        if not self.expect("fmi3SerializeFMUState", m, s, not wrong):
-            return
-        blob = bytes(buf)[:n]
-        damaged = rng.random() < 0.3
-        if damaged:
-            b = bytearray(blob)
-            how = rng.choice(["truncate", "flip", "extend"])
-            if how == "truncate":
-                b = b[:rng.randrange(len(b))]
-            elif how == "flip":
-                i = rng.randrange(len(b))
-                b[i] ^= 1 << rng.randrange(8)
-            else:
-                b += bytes([rng.randrange(256)])
-            blob = bytes(b)
-        ds, h2 = inst.deserialize(blob)
-        self.record("fmi3DeserializeFMUState", ds, log, f"fmi3DeserializeFMUState({'damaged' if damaged else 'intact'})")
-        if self.expect("fmi3DeserializeFMUState", m, ds, not damaged):
-            if not h2.value:
-                raise Violation("fmi3DeserializeFMUState OK and a NULL state")
-            handles.append([h2, dict(snap)])
-        elif ds == OK and h2.value:
-            inst.free_fmu_state(h2)
-
+    # The FMU-state moves (hostile/fuzz_state.py).
+    do_get_state = FmuStateMoves.state_get
+    do_set_state = FmuStateMoves.state_set
+    do_free_state = FmuStateMoves.state_free
+    do_serialize = FmuStateMoves.state_serialize
 
 NATURAL = {
     T.INST: ["enter_init", "enter_init", "set_float64", "int32"],
