@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from . import study as S
-from .loop import CONTROLLER_FMU, PLANT_FMU, ROOT
+from .loop import CONTROLLER_FMU, DIST, PLANT_FMU
 from .metrics import REFERENCE_PERIOD
 
-INERT_PLANT = ROOT / "dist" / "bench" / "InertPlant.fmu"
-INERT_CONTROLLER = ROOT / "dist" / "bench" / "InertController.fmu"
+INERT_PLANT = DIST / "bench" / "InertPlant.fmu"
+INERT_CONTROLLER = DIST / "bench" / "InertController.fmu"
 
 
 def _positive(text):
@@ -55,12 +55,16 @@ def _delays(text):
 def _check_fmus(parser, *paths):
     for p in paths:
         if not Path(p).is_file():
-            parser.error(f"{p} is missing: build it with `cargo run --release --quiet --bin package`")
+            parser.error(f"{Path(p).name} is not in the FMU folder {Path(p).parent}: build the FMUs with "
+                         "`cargo run --release --bin package` in the repository, or name the folder that holds "
+                         "them with --fmus DIR or FRICTIONFMU_DIST")
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cosim", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--fmus", metavar="DIR", help="folder of the FMUs (default: $FRICTIONFMU_DIST, else dist/); "
+                   "read before anything is loaded, see cosim/__main__.py")
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(sp):

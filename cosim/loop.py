@@ -3,6 +3,7 @@ ctrl.u -> plant.u, one communication step for both (or plant.q_meas -> ctrl.q, f
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +13,20 @@ from fmpy.fmi1 import FMICallException
 from .slave import Slave, start_values
 
 ROOT = Path(__file__).resolve().parents[1]
-PLANT_FMU = ROOT / "dist" / "LuGreBallScrew.fmu"
-CONTROLLER_FMU = ROOT / "dist" / "FrictionController.fmu"
+
+
+def fmu_folder() -> Path:
+    """Where the FMUs are: $FRICTIONFMU_DIST (set by `python -m cosim --fmus DIR`), else the
+    dist/ of the checkout this package runs from (an editable install), else ./dist."""
+    if os.environ.get("FRICTIONFMU_DIST"):
+        return Path(os.environ["FRICTIONFMU_DIST"])
+    checkout = ROOT / "dist"
+    return checkout if checkout.is_dir() else Path("dist")
+
+
+DIST = fmu_folder()
+PLANT_FMU = DIST / "LuGreBallScrew.fmu"
+CONTROLLER_FMU = DIST / "FrictionController.fmu"
 
 PLANT_OUTPUTS = ["q", "qdot", "z", "T_f", "q_meas"]
 CONTROLLER_OUTPUTS = ["u", "q_d", "e", "s", "z_hat", "T_z_hat", "T_d_hat", "U_hat"]

@@ -1,0 +1,49 @@
+"""The Python package as a user gets it: its metadata, and `python -m cosim --fmus DIR` run from
+another folder on a copy of the FMUs (the FMU folder is not tied to the checkout)."""
+from __future__ import annotations
+
+import importlib.metadata
+import os
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import cosim
+from cosim.loop import DIST, ROOT
+
+
+def test_metadata_declares_the_real_dependencies_and_one_version():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    names = {d.split(">")[0].split("=")[0].strip().lower() for d in project["dependencies"]}
+    assert names == {"fmpy", "numpy", "matplotlib"}
+    assert {"test", "sweep"} <= set(project["optional-dependencies"])
+    assert project["dynamic"] == ["version"]
+    assert importlib.metadata.version("cosim") == cosim.__version__
+
+
+def run_cli(args, cwd, env=None):
+    return subprocess.run([sys.executable, "-m", "cosim", *args], cwd=cwd, capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, timeout=120)
+
+
+def test_fmus_folder_from_the_option_and_the_environment(tmp_path):
+    copy = tmp_path / "fmus"
+    copy.mkdir()
+    for name in ("LuGreBallScrew.fmu", "FrictionController.fmu"):
+        shutil.copy(DIST / name, copy / name)
+    elsewhere = tmp_path / "work"
+    elsewhere.mkdir()
+    done = run_cli(["--fmus", str(copy), "run", "--mode", "SOB", "--stop", "1", "--out", "run.csv"], elsewhere)
+    assert done.returncode == 0, done.stderr
+    assert (elsewhere / "run.csv").is_file() and "RMS e" in done.stdout
+    done = run_cli(["run", "--stop", "1", "--out", "env.csv"], elsewhere, {"FRICTIONFMU_DIST": str(copy)})
+    assert done.returncode == 0, done.stderr
+    # A folder without the FMUs: a usage error that says how to point at them, no traceback.
+    missing = tmp_path / "empty"
+    missing.mkdir()
+    done = run_cli(["--fmus", str(missing), "run", "--stop", "1"], elsewhere)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "--fmus DIR or FRICTIONFMU_DIST" in done.stderr and str(missing) in done.stderr
+    assert str(ROOT) not in done.stderr
