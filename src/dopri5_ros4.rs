@@ -23,7 +23,7 @@
 
 use nalgebra::SMatrix;
 
-use crate::integrator::{dopri5_step, starting_step, IntegrationError, OdeJacobian, StepMemory, StepStats};
+use crate::integrator::{all_finite, dopri5_step, starting_step, CallProgress, IntegrationError, OdeJacobian, StepMemory, StepStats};
 use crate::rosenbrock::ros4_step;
 
 const SAFETY: f64 = 0.9;
@@ -31,8 +31,6 @@ const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 5.0;
 /// DOPRI5's controller hits MAX_FACTOR for errors below (SAFETY/MAX_FACTOR)^5: no powf there.
 const DOPRI5_SATURATION_ERROR: f64 = 1.889_568e-4;
-/// Smallest sub-step, relative to the call length `h`.
-const MIN_RELATIVE_STEP: f64 = 1e-14;
 /// ROS4 is used where `max|J_ii| * h` exceeds this.
 const STIFF_JACOBIAN_DIAGONAL: f64 = 2.5;
 /// DOPRI5 hands over to ROS4 where its own estimate of |h*lambda| exceeds this (dopri5.f).
@@ -161,18 +159,9 @@ impl<const N: usize> Dopri5Ros4<N> {
     /// Advance x by exactly `h` (> 0) with adaptive sub-steps; the last one is clipped to land
     /// on `h`. `h == 0` does nothing. On error x is left unchanged.
     pub fn advance<S: OdeJacobian<N>>(&mut self, system: &S, x: &mut [f64; N], h: f64) -> Result<(), IntegrationError> {
-        if h.is_nan() || !all_finite(x) {
-            return Err(IntegrationError::NonFinite);
-        }
-        if h < 0.0 {
-            return Err(IntegrationError::StepSizeUnderflow);
-        }
-        if h == 0.0 {
+        let Some(mut progress) = CallProgress::start(x, h, self.max_steps_per_call)? else {
             return Ok(());
-        }
-        if h.is_infinite() {
-            return Err(IntegrationError::TooManySteps);
-        }
+        };
 
         let mut state = *x;
         // Fresh f (the inputs inside `system` may differ from the previous call) and J.
@@ -184,33 +173,9 @@ impl<const N: usize> Dopri5Ros4<N> {
         };
         let mut stiff = stiffness_of(&jacobian) * proposed.min(h) > STIFF_JACOBIAN_DIAGONAL;
 
-        let min_step = MIN_RELATIVE_STEP * h;
-        let mut elapsed = 0.0;
-        let mut attempts: u64 = 0;
         let mut rejected_since_accept = false;
-        let mut last_failure_nonfinite = false;
         loop {
-            let remaining = h - elapsed;
-            // Stretch by up to 1% to reach the end; split the rest in two rather than leaving a
-            // sliver.
-            let (step, is_last) = if proposed * 1.01 >= remaining {
-                (remaining, true)
-            } else if proposed * 2.0 > remaining {
-                (0.5 * remaining, false)
-            } else {
-                (proposed, false)
-            };
-            if step < min_step {
-                return Err(if last_failure_nonfinite {
-                    IntegrationError::NonFinite
-                } else {
-                    IntegrationError::StepSizeUnderflow
-                });
-            }
-            attempts += 1;
-            if attempts > self.max_steps_per_call {
-                return Err(IntegrationError::TooManySteps);
-            }
+            let (step, is_last) = progress.next_step(proposed)?;
 
             if stiff && !have_jacobian {
                 (slope, jacobian) = self.evaluate_with_jacobian(system, &state)?;
@@ -245,7 +210,7 @@ impl<const N: usize> Dopri5Ros4<N> {
                 let next = next_step(step, proposed, error, explicit, rejected_since_accept);
                 proposed = next;
                 rejected_since_accept = false;
-                last_failure_nonfinite = false;
+                progress.last_failure_nonfinite = false;
                 match trial {
                     Trial::Explicit { new_x, k7, stiffness_squared, .. } => {
                         state = new_x;
@@ -260,21 +225,21 @@ impl<const N: usize> Dopri5Ros4<N> {
                 if is_last {
                     break;
                 }
-                elapsed += step;
+                progress.elapsed += step;
                 if !explicit {
                     (slope, jacobian) = self.evaluate_with_jacobian(system, &state)?;
                     have_jacobian = true;
-                    stiff = stiffness_of(&jacobian) * proposed.min(h - elapsed) > STIFF_JACOBIAN_DIAGONAL;
+                    stiff = stiffness_of(&jacobian) * proposed.min(progress.remaining()) > STIFF_JACOBIAN_DIAGONAL;
                 }
             } else {
                 self.stats.rejected_steps += 1;
                 let factor = match trial {
                     Trial::Failed => {
-                        last_failure_nonfinite = true;
+                        progress.last_failure_nonfinite = true;
                         MIN_FACTOR
                     }
                     Trial::Explicit { stiffness_squared, .. } => {
-                        last_failure_nonfinite = false;
+                        progress.last_failure_nonfinite = false;
                         // Rejected because the step is beyond DOPRI5's stability: go implicit.
                         if stiffness_squared > STIFF_DOPRI5_ESTIMATE * STIFF_DOPRI5_ESTIMATE {
                             stiff = true;
@@ -282,7 +247,7 @@ impl<const N: usize> Dopri5Ros4<N> {
                         step_factor(error, true).min(1.0)
                     }
                     Trial::Rosenbrock { .. } => {
-                        last_failure_nonfinite = false;
+                        progress.last_failure_nonfinite = false;
                         step_factor(error, false).min(1.0)
                     }
                 };
@@ -371,9 +336,6 @@ fn check_scale<const N: usize>(scale: &[f64; N]) -> Result<(), String> {
     Ok(())
 }
 
-fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
-    x.iter().all(|v| v.is_finite())
-}
 
 #[cfg(test)]
 mod tests {

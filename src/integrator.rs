@@ -226,18 +226,9 @@ impl<const N: usize> Dopri5<N> {
         x: &mut [f64; N],
         h: f64,
     ) -> Result<(), IntegrationError> {
-        if h.is_nan() || !all_finite(x) {
-            return Err(IntegrationError::NonFinite);
-        }
-        if h < 0.0 {
-            return Err(IntegrationError::StepSizeUnderflow);
-        }
-        if h == 0.0 {
+        let Some(mut progress) = CallProgress::start(x, h, self.max_steps_per_call)? else {
             return Ok(());
-        }
-        if h.is_infinite() {
-            return Err(IntegrationError::TooManySteps);
-        }
+        };
 
         let mut state = *x;
         // Fresh k1: the inputs inside `system` may differ from the previous call.
@@ -247,35 +238,10 @@ impl<const N: usize> Dopri5<N> {
             None => self.initial_step(system, &state, &k1, h)?,
         };
 
-        let min_step = MIN_RELATIVE_STEP * h;
-        let mut elapsed = 0.0;
-        let mut attempts: u64 = 0;
         let mut rejected_since_accept = false;
-        let mut last_failure_nonfinite = false;
 
         loop {
-            let remaining = h - elapsed;
-            // Stretch by up to 1% to reach the end; split the rest in two rather than
-            // leaving a sliver.
-            let (step, is_last) = if proposed * 1.01 >= remaining {
-                (remaining, true)
-            } else if proposed * 2.0 > remaining {
-                (0.5 * remaining, false)
-            } else {
-                (proposed, false)
-            };
-            if step < min_step {
-                return Err(if last_failure_nonfinite {
-                    IntegrationError::NonFinite
-                } else {
-                    IntegrationError::StepSizeUnderflow
-                });
-            }
-            attempts += 1;
-            if attempts > self.max_steps_per_call {
-                return Err(IntegrationError::TooManySteps);
-            }
-
+            let (step, is_last) = progress.next_step(proposed)?;
             let trial = self.try_step(system, &state, &k1, step);
             match trial {
                 Some((new_state, k7, error)) if error <= 1.0 => {
@@ -297,21 +263,21 @@ impl<const N: usize> Dopri5<N> {
                     state = new_state;
                     k1 = k7;
                     rejected_since_accept = false;
-                    last_failure_nonfinite = false;
+                    progress.last_failure_nonfinite = false;
                     if is_last {
                         break;
                     }
-                    elapsed += step;
+                    progress.elapsed += step;
                 }
                 rejected => {
                     self.stats.rejected_steps += 1;
                     let factor = match rejected {
                         Some((_, _, error)) => {
-                            last_failure_nonfinite = false;
+                            progress.last_failure_nonfinite = false;
                             (SAFETY * error.powf(-ALPHA)).clamp(MIN_FACTOR, 1.0)
                         }
                         None => {
-                            last_failure_nonfinite = true;
+                            progress.last_failure_nonfinite = true;
                             MIN_FACTOR
                         }
                     };
@@ -485,8 +451,79 @@ pub(crate) fn starting_step<const N: usize, S: OdeSystem<N>>(
     Ok((100.0 * step).min(order_based).min(h))
 }
 
-fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
+pub(crate) fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
     x.iter().all(|v| v.is_finite())
+}
+
+/// One call of an adaptive integrator over `[0, h]`: where it stands, how many sub-steps it
+/// tried, why the last one failed. Shared by [`Dopri5`] and
+/// [`Dopri5Ros4`](crate::dopri5_ros4::Dopri5Ros4).
+pub(crate) struct CallProgress {
+    h: f64,
+    /// Time covered by the accepted sub-steps.
+    pub elapsed: f64,
+    min_step: f64,
+    attempts: u64,
+    max_attempts: u64,
+    /// The last rejection came from a non-finite trial (reported as NonFinite on underflow).
+    pub last_failure_nonfinite: bool,
+}
+
+impl CallProgress {
+    /// Checks the call's arguments; `None` when there is nothing to do (h == 0).
+    pub(crate) fn start<const N: usize>(x: &[f64; N], h: f64, max_attempts: u64) -> Result<Option<Self>, IntegrationError> {
+        if h.is_nan() || !all_finite(x) {
+            return Err(IntegrationError::NonFinite);
+        }
+        if h < 0.0 {
+            return Err(IntegrationError::StepSizeUnderflow);
+        }
+        if h == 0.0 {
+            return Ok(None);
+        }
+        if h.is_infinite() {
+            return Err(IntegrationError::TooManySteps);
+        }
+        Ok(Some(CallProgress {
+            h,
+            elapsed: 0.0,
+            min_step: MIN_RELATIVE_STEP * h,
+            attempts: 0,
+            max_attempts,
+            last_failure_nonfinite: false,
+        }))
+    }
+
+    /// What is left of the call.
+    pub(crate) fn remaining(&self) -> f64 {
+        self.h - self.elapsed
+    }
+
+    /// The next sub-step for the `proposed` size, and whether it ends the call: stretched by up
+    /// to 1 % to reach the end, the rest split in two rather than leaving a sliver. Refuses a
+    /// step below the resolution of time and more than `max_attempts` tries.
+    pub(crate) fn next_step(&mut self, proposed: f64) -> Result<(f64, bool), IntegrationError> {
+        let remaining = self.remaining();
+        let (step, is_last) = if proposed * 1.01 >= remaining {
+            (remaining, true)
+        } else if proposed * 2.0 > remaining {
+            (0.5 * remaining, false)
+        } else {
+            (proposed, false)
+        };
+        if step < self.min_step {
+            return Err(if self.last_failure_nonfinite {
+                IntegrationError::NonFinite
+            } else {
+                IntegrationError::StepSizeUnderflow
+            });
+        }
+        self.attempts += 1;
+        if self.attempts > self.max_attempts {
+            return Err(IntegrationError::TooManySteps);
+        }
+        Ok((step, is_last))
+    }
 }
 
 #[cfg(test)]

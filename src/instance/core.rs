@@ -282,6 +282,8 @@ impl<M: Model> Core<M> {
     /// Writes values of one type, all or nothing: nothing is stored if any element is refused.
     pub fn set(&mut self, function: &str, var_type: VarType, vrs: &[u32], values: &[f64]) -> Status {
         let initialized = self.phase.initialized();
+        // A parameter set after initialisation is a tuning, which the model may refuse.
+        let mut tunes = false;
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = match self.lookup(function, vr, var_type) {
                 Ok(Slot::Variable(v)) => v,
@@ -302,8 +304,8 @@ impl<M: Model> Core<M> {
             if !value.is_finite() {
                 return self.refuse(function, &format!("{} = {value} is not finite; value not changed", v.name));
             }
+            tunes |= initialized && v.causality == Causality::Parameter;
         }
-        let tunes = initialized && vrs.iter().any(|&vr| M::INFO.variables[vr as usize].causality == Causality::Parameter);
         // Only a tuning (rare) keeps the old values, to put them back if the model refuses.
         let previous = tunes.then(|| self.values.clone());
         for (&vr, &value) in vrs.iter().zip(values) {
