@@ -4,11 +4,11 @@
 mod common;
 
 use common::closed_loop::{simulate, Run};
-use frictionfmu::control::{ControllerParams, FrictionController, ReferenceSample};
+use frictionfmu::control::{ControllerParams, FrictionController};
 use frictionfmu::lugre::LuGreParams;
 use frictionfmu::plant::BallScrew;
 
-const NONE: ReferenceSample = ReferenceSample { position: 0.0, velocity: 0.0, acceleration: 0.0 };
+use common::closed_loop::NONE;
 
 fn case(n: u8) -> BallScrew {
     match n {

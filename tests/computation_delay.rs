@@ -8,7 +8,7 @@ mod common;
 use common::closed_loop::{simulate as run_loop, Run};
 use frictionfmu::control::delayed::ComputationDelay;
 use frictionfmu::control::prediction::ShaftPredictor;
-use frictionfmu::control::{ControllerParams, FrictionController, ReferenceSample};
+use frictionfmu::control::{ControllerParams, FrictionController};
 use frictionfmu::lugre::LuGreParams;
 use frictionfmu::plant::BallScrew;
 
@@ -23,7 +23,7 @@ enum Loop {
     Predicted,
 }
 
-const NONE: ReferenceSample = ReferenceSample { position: 0.0, velocity: 0.0, acceleration: 0.0 };
+use common::closed_loop::NONE;
 
 fn simulate(plant: &BallScrew, params: ControllerParams, duration: f64, kind: Loop) -> Run {
     let h = params.sample_period;

@@ -16,12 +16,12 @@
 mod common;
 
 use common::closed_loop::{simulate, Run};
-use frictionfmu::control::{ControllerParams, FrictionController, ReferenceSample};
+use frictionfmu::control::{ControllerParams, FrictionController};
 use frictionfmu::lugre::LuGreParams;
 use frictionfmu::plant::BallScrew;
 use std::f64::consts::TAU;
 
-const NONE: ReferenceSample = ReferenceSample { position: 0.0, velocity: 0.0, acceleration: 0.0 };
+use common::closed_loop::NONE;
 const DURATION: f64 = 40.0;
 
 fn case(n: u8) -> BallScrew {

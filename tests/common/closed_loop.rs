@@ -3,7 +3,10 @@
 //! own integrator (DOPRI5 at tolerance 1e-10) under a torque held over each sample, and a
 //! controller given as a closure that returns the torque for the sample.
 
-use frictionfmu::control::{paper_reference, ControlOutput};
+use frictionfmu::control::{paper_reference, ControlOutput, ReferenceSample};
+
+/// No external reference: the controllers of these tests follow the paper profile.
+pub const NONE: ReferenceSample = ReferenceSample { position: 0.0, velocity: 0.0, acceleration: 0.0 };
 use frictionfmu::integrator::Dopri5;
 use frictionfmu::plant::BallScrew;
 
@@ -14,15 +17,13 @@ pub struct Sample {
     pub previous: [f64; 3],
 }
 
-/// Traces at the samples: true error `q_d - q`, applied torque, the controller's outputs, z.
+/// Traces at the samples: true error `q_d - q`, applied torque, the controller's outputs.
 #[derive(Default)]
 pub struct Run {
     pub time: Vec<f64>,
     pub error: Vec<f64>,
     pub torque: Vec<f64>,
     pub outputs: Vec<ControlOutput>,
-    pub bristle: Vec<f64>,
-    pub velocity: Vec<f64>,
 }
 
 impl Run {
@@ -66,8 +67,6 @@ pub fn simulate(
         run.error.push(paper_reference(t).position - x[0]);
         run.torque.push(u);
         run.outputs.push(out);
-        run.bristle.push(x[2]);
-        run.velocity.push(x[1]);
         previous = x;
         integrator.advance(&frictionfmu::plant::DrivenShaft { plant, applied_torque: u }, &mut x, sample_period).unwrap();
     }

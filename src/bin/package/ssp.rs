@@ -31,9 +31,9 @@ pub struct Component {
 const CONNECTIONS: [(&str, &str, &str, &str); 3] =
     [("plant", "q", "ctrl", "q"), ("plant", "qdot", "ctrl", "qdot"), ("ctrl", "u", "plant", "u")];
 
-/// Case 2 of the paper: these plant parameters doubled (the controller keeps the nominal ones).
-const CASE2_DOUBLED: [&str; 5] = ["T_c", "T_s", "sigma0", "sigma1", "sigma2"];
-const CASE1_PLANT: [&str; 5] = CASE2_DOUBLED;
+/// The plant parameters the cases set: case 1 at their start values, case 2 doubled (the paper's
+/// friction mismatch; the controller keeps the nominal ones).
+const CASE_FRICTION: [&str; 5] = ["T_c", "T_s", "sigma0", "sigma1", "sigma2"];
 
 fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
@@ -70,8 +70,7 @@ fn case_parameters(case: u8, component: &Component) -> Vec<(String, VarType, f64
     match component.name {
         "plant" => {
             let factor = if case == 2 { 2.0 } else { 1.0 };
-            let names = if case == 2 { CASE2_DOUBLED } else { CASE1_PLANT };
-            names.iter().map(|n| (n.to_string(), VarType::Real, factor * start(v, n))).collect()
+            CASE_FRICTION.iter().map(|n| (n.to_string(), VarType::Real, factor * start(v, n))).collect()
         }
         _ => vec![("computation_delay".to_string(), VarType::Integer, 1.0)],
     }
