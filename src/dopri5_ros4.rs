@@ -269,7 +269,7 @@ impl<const N: usize> Dopri5Ros4<N> {
         self.stats.evaluations += 1;
         self.jacobian_evaluations += 1;
         let (dx, jacobian) = system.derivative_with_jacobian(x);
-        if all_finite(&dx) && jacobian.iter().all(|v| v.is_finite()) {
+        if all_finite(&dx) && all_finite(jacobian.as_slice()) {
             Ok((dx, jacobian))
         } else {
             Err(IntegrationError::NonFinite)

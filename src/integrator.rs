@@ -451,9 +451,7 @@ pub(crate) fn starting_step<const N: usize, S: OdeSystem<N>>(
     Ok((100.0 * step).min(order_based).min(h))
 }
 
-pub(crate) fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
-    x.iter().all(|v| v.is_finite())
-}
+pub(crate) use crate::finite::all_finite;
 
 /// One call of an adaptive integrator over `[0, h]`: where it stands, how many sub-steps it
 /// tried, why the last one failed. Shared by [`Dopri5`] and

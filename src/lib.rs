@@ -8,6 +8,8 @@
 
 pub mod variables;
 
+pub mod finite;
+
 pub mod integrator;
 pub mod lugre;
 pub mod plant;

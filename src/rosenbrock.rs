@@ -95,9 +95,7 @@ pub fn ros4_step<const N: usize, S: OdeSystem<N>>(
     error.is_finite().then_some(Ros4Step { new_x, error })
 }
 
-fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
-    x.iter().all(|v| v.is_finite())
-}
+use crate::finite::all_finite;
 
 #[cfg(test)]
 mod tests {

@@ -447,22 +447,32 @@ impl FrictionController {
     /// `external` used as the reference when `reference = 0`. Does not change any state.
     /// Names the first internal state that is not finite.
     pub fn check_finite(&self) -> Result<(), &'static str> {
+        self.check_states(true)
+    }
+
+    /// As [`check_finite`](Self::check_finite), for the states a sample of this mode advances
+    /// (the others keep the finite values they were built, tuned or restored with), and
+    /// branch-free where the states are arrays: it runs once per sample.
+    fn check_states(&self, all: bool) -> Result<(), &'static str> {
+        let mode = self.mode;
         if !self.surface.error_integral().is_finite() {
             Err("integral of e")
         } else if !self.observer.auxiliary().is_finite() {
             Err("observer state w")
-        } else if !self.approximation.estimate().is_finite() {
+        } else if (all || mode.uses_approximation_error()) && !self.approximation.estimate().is_finite() {
             Err("U_hat")
-        } else if !self.disturbance_observer.estimate().is_finite() {
+        } else if (all || mode == Mode::SmcDob) && !self.disturbance_observer.estimate().is_finite() {
             Err("disturbance observer estimate")
-        } else if !self.pid.error_integral().is_finite() {
+        } else if (all || mode == Mode::Pid) && !self.pid.error_integral().is_finite() {
             Err("PID integral")
-        } else if !self.map.is_finite() {
+        } else if (all || mode == Mode::SobMap) && !self.map.is_finite() {
             Err("friction map")
         } else if !self.velocity.is_finite() {
             Err("velocity estimator")
-        } else {
+        } else if all || mode.uses_estimators() {
             self.rfnn.check_finite()
+        } else {
+            Ok(())
         }
     }
 
@@ -525,6 +535,23 @@ impl FrictionController {
         applied_torque: f64,
         applied_unsaturated: f64,
     ) -> Result<ControlOutput, String> {
+        let mut next = *self;
+        let out = next.advance(t, ev, applied_torque, applied_unsaturated)?;
+        *self = next;
+        Ok(out)
+    }
+
+    /// [`commit`](Self::commit) in place, without the copy that keeps the state on error: on
+    /// error the controller is partly advanced and must be discarded (the FMU's doStep works on
+    /// a copy of its controller and keeps it only when every sample succeeded).
+    #[inline]
+    pub fn advance(
+        &mut self,
+        t: f64,
+        ev: &Evaluation,
+        applied_torque: f64,
+        applied_unsaturated: f64,
+    ) -> Result<ControlOutput, String> {
         let h = self.params.sample_period;
         let u_max = self.params.u_max;
         let out = &ev.output;
@@ -535,9 +562,9 @@ impl FrictionController {
                 out.u, ev.position, ev.velocity, out.q_d
             ));
         }
-        let mut next = *self;
-        next.surface.advance(&ev.error, h, applied_unsaturated, u_max);
-        next.observer.advance(&ObserverInputs {
+        let mode = self.mode;
+        self.surface.advance(&ev.error, h, applied_unsaturated, u_max);
+        self.observer.advance(&ObserverInputs {
             velocity: ev.velocity,
             error: out.e,
             error_rate: out.edot,
@@ -549,31 +576,31 @@ impl FrictionController {
             lumped_uncertainty: out.t_d_hat + out.t_map,
             approximation_error: out.u_hat,
         });
-        if self.mode.uses_approximation_error() {
-            next.approximation.advance(out.s, h, applied_unsaturated, u_max);
+        if mode.uses_approximation_error() {
+            self.approximation.advance(out.s, h, applied_unsaturated, u_max);
         }
-        match (self.mode, ev.map_point) {
-            (Mode::SmcDob, _) => next.disturbance_observer.advance(ev.velocity, applied_torque),
-            (Mode::Pid, _) => next.pid.advance(&ev.error, h, applied_unsaturated, u_max),
+        match (mode, ev.map_point) {
+            (Mode::SmcDob, _) => self.disturbance_observer.advance(ev.velocity, applied_torque),
+            (Mode::Pid, _) => self.pid.advance(&ev.error, h, applied_unsaturated, u_max),
             (Mode::SobMap, Some(point)) => {
                 if integration_allowed(applied_unsaturated, u_max, out.u_hat) {
-                    next.map.learn(&point, out.u_hat, h);
+                    self.map.learn(&point, out.u_hat, h);
                 }
             }
             _ => {}
         }
         // The velocity source takes in the measured position, the applied torque and the
         // friction model's estimate ([`velocity_model_friction`]).
-        next.velocity.advance(ev.position, applied_torque, self.velocity_model_friction(out));
+        self.velocity.advance(ev.position, applied_torque, self.velocity_model_friction(out));
         if self.mode.uses_estimators() {
             let delta = match self.rfnn.config.signal {
                 LearningSignal::TrackingError => out.e,
                 LearningSignal::SlidingVariable => out.s,
             };
             let learn = integration_allowed(applied_unsaturated, u_max, delta);
-            next.rfnn.end_sample(&ev.rfnn_pass, delta, h, learn);
+            self.rfnn.end_sample(&ev.rfnn_pass, delta, h, learn);
         }
-        if let Err(state) = next.check_finite() {
+        if let Err(state) = self.check_states(false) {
             return Err(format!(
                 "controller state {state} became non-finite at t = {t:?} (q = {:?}, qdot = {:?}, u = {:?})",
                 ev.position,
@@ -581,7 +608,6 @@ impl FrictionController {
                 out.u
             ));
         }
-        *self = next;
         Ok(*out)
     }
 }

@@ -60,7 +60,8 @@ impl ComputationDelay {
 
     /// One sample at `t` with the measurement (q, qdot) and reference inputs of that instant:
     /// advances `controller` and computes the command for `t_next`, which it returns. On error
-    /// (a non-finite law or state) nothing changes and the message names what failed.
+    /// (a non-finite law or state) this predictor is unchanged, `controller` is partly advanced
+    /// and must be discarded ([`FrictionController::advance`]), and the message names what failed.
     pub fn sample(
         &mut self,
         controller: &mut FrictionController,
@@ -72,14 +73,13 @@ impl ComputationDelay {
     ) -> Result<ControlOutput, String> {
         let applied = self.command;
         let measured = controller.evaluate(t, q, qdot, external);
-        let mut advanced = *controller;
-        let at_measurement = advanced.commit(t, &measured, applied.u, applied.u_unsaturated)?;
+        let at_measurement = controller.advance(t, &measured, applied.u, applied.u_unsaturated)?;
         // The model's disturbance d = Phi*z + T_d: only used before one has been measured.
         let model_disturbance = at_measurement.t_z_hat + at_measurement.t_d_hat + at_measurement.u_hat;
         let mut predictor = self.predictor;
         let predicted = predictor.predict(q, measured.velocity(), applied.u, model_disturbance);
         let h = t_next - t;
-        let next = *advanced
+        let next = *controller
             .evaluate_at_state(t_next, predicted.position, predicted.velocity, &extrapolate(external, h))
             .output();
         if !(next.u.is_finite() && predictor.is_finite()) {
@@ -88,7 +88,6 @@ impl ComputationDelay {
                 next.u, predicted.position, predicted.velocity, predicted.disturbance
             ));
         }
-        *controller = advanced;
         self.predictor = predictor;
         self.command = next;
         Ok(next)

@@ -101,7 +101,7 @@ impl FrictionMap {
     }
 
     pub fn is_finite(&self) -> bool {
-        self.weights.iter().flatten().all(|w| w.is_finite())
+        crate::finite::all_finite(self.weights.as_flattened())
     }
 }
 

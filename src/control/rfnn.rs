@@ -31,6 +31,8 @@
 //! uniform in `[0, 0.2)`, drawn from an in-crate SplitMix64 generator keyed by the seed, so the
 //! same seed gives bit-identical networks on every platform.
 
+use crate::finite::all_finite;
+
 /// Number of inputs (e, edot).
 pub const INPUTS: usize = 2;
 /// Memberships per input = number of rules = 5.
@@ -247,23 +249,13 @@ impl Rfnn {
 
     /// Whether every parameter and the memory are finite; on failure names the first bad one.
     pub fn check_finite(&self) -> Result<(), &'static str> {
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !finite(&self.output_weights) {
-            return Err("RFNN output weights");
+        // The usual case in one pass; the names only when something is not finite.
+        let all = [&self.output_weights[..], self.centres.as_flattened(), self.widths.as_flattened(), &self.recurrent_weights, &self.memory];
+        if all.iter().all(|part| all_finite(part)) {
+            return Ok(());
         }
-        if !self.centres.iter().all(|c| finite(c)) {
-            return Err("RFNN membership centres");
-        }
-        if !self.widths.iter().all(|c| finite(c)) {
-            return Err("RFNN membership widths");
-        }
-        if !finite(&self.recurrent_weights) {
-            return Err("RFNN recurrent weights");
-        }
-        if !finite(&self.memory) {
-            return Err("RFNN recurrent memory");
-        }
-        Ok(())
+        let names = ["RFNN output weights", "RFNN membership centres", "RFNN membership widths", "RFNN recurrent weights", "RFNN recurrent memory"];
+        Err(all.iter().zip(names).find(|(part, _)| !all_finite(part)).map_or("RFNN", |(_, name)| name))
     }
 }
 

@@ -27,21 +27,29 @@ impl Call<'_> {
     ///
     /// # Safety
     /// `vr` null or valid for `n_value_references` reads.
+    #[inline]
     unsafe fn references<'a, M: Model>(&self, handle: &Handle<M, impl Sized>, vr: *const u32) -> Result<&'a [u32], Status> {
         self.check(handle)?;
         slice(&handle.core, self.function, "valueReferences", self.count_name, vr, self.n_value_references)
     }
 
+    #[inline]
     fn check<M: Model>(&self, handle: &Handle<M, impl Sized>) -> Result<(), Status> {
         let core = &handle.core;
         check_length(core, self.function, self.count_name, self.n_value_references)?;
         if self.n_values != self.n_value_references {
-            return Err(core.refuse(self.function, &format!(
-                "nValues = {} but {} = {}: every variable of {} is a scalar",
-                self.n_values, self.count_name, self.n_value_references, M::INFO.model_identifier
-            )));
+            return Err(self.refuse_n_values(core));
         }
         Ok(())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_n_values<M: Model>(&self, core: &super::core::Core<M>) -> Status {
+        core.refuse(self.function, &format!(
+            "nValues = {} but {} = {}: every variable of {} is a scalar",
+            self.n_values, self.count_name, self.n_value_references, M::INFO.model_identifier
+        ))
     }
 }
 

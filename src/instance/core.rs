@@ -114,6 +114,8 @@ impl<M: Model> Core<M> {
     }
 
     /// Refuses a call: logs `function: why` and returns an error; nothing changes.
+    #[cold]
+    #[inline(never)]
     pub fn refuse(&self, function: &str, why: &str) -> Status {
         self.error(&format!("{function}: {why}"))
     }
@@ -205,24 +207,32 @@ impl<M: Model> Core<M> {
     }
 
     /// The slot behind a value reference, if it exists and has the type the call is for.
+    #[inline]
     fn lookup(&self, function: &str, vr: u32, var_type: VarType) -> Result<Slot, Status> {
+        match M::INFO.variables.get(vr as usize) {
+            Some(v) if v.var_type == var_type => Ok(Slot::Variable(v)),
+            _ if self.time_value_reference() == Some(vr) && var_type == VarType::Real => Ok(Slot::Time),
+            _ => Err(self.refuse_reference(function, vr, var_type)),
+        }
+    }
+
+    /// Why [`lookup`](Self::lookup) refused `vr` (out of line: not on the path of a valid call).
+    #[cold]
+    #[inline(never)]
+    fn refuse_reference(&self, function: &str, vr: u32, var_type: VarType) -> Status {
         let variables = M::INFO.variables;
         if self.time_value_reference() == Some(vr) {
-            return match var_type {
-                VarType::Real => Ok(Slot::Time),
-                other => Err(self.refuse(function, &format!("value reference {vr} is time of type Real, not {other:?}"))),
-            };
+            return self.refuse(function, &format!("value reference {vr} is time of type Real, not {var_type:?}"));
         }
         match variables.get(vr as usize) {
-            Some(v) if v.var_type == var_type => Ok(Slot::Variable(v)),
-            Some(v) => Err(self.refuse(function, &format!(
+            Some(v) => self.refuse(function, &format!(
                 "value reference {vr} is {} of type {:?}, not {:?}",
                 v.name, v.var_type, var_type
-            ))),
-            None => Err(self.refuse(function, &format!(
+            )),
+            None => self.refuse(function, &format!(
                 "value reference {vr} does not exist (valid: 0..{})",
                 variables.len() - 1 + self.api.independent_time as usize
-            ))),
+            )),
         }
     }
 

@@ -78,11 +78,26 @@ pub fn guarded<M: Model, X>(
 const MAX_REFERENCES: usize = 1 << 20;
 
 /// Refuses an implausible array length before any slice is made from it.
+#[inline]
 pub fn check_length(core: &Core<impl Model>, function: &str, name: &str, len: usize) -> Result<(), Status> {
     if len > MAX_REFERENCES {
-        return Err(core.refuse(function, &format!("{name} = {len} is implausibly large")));
+        return Err(refuse_length(core, function, name, len));
     }
     Ok(())
+}
+
+// The refusals below are out of line and cold, so that the checks inline into every get, set
+// and step on the path a valid call takes.
+#[cold]
+#[inline(never)]
+fn refuse_length(core: &Core<impl Model>, function: &str, name: &str, len: usize) -> Status {
+    core.refuse(function, &format!("{name} = {len} is implausibly large"))
+}
+
+#[cold]
+#[inline(never)]
+fn refuse_null(core: &Core<impl Model>, function: &str, what: &str, len_name: &str, len: usize) -> Status {
+    core.refuse(function, &format!("{what} is NULL but {len_name} = {len}"))
 }
 
 /// A slice from a C array of `len` elements (`len_name` in the C signature); NULL is accepted
@@ -90,24 +105,26 @@ pub fn check_length(core: &Core<impl Model>, function: &str, name: &str, len: us
 ///
 /// # Safety
 /// `pointer` null or valid for `len` reads.
+#[inline]
 pub unsafe fn slice<'a, T>(core: &Core<impl Model>, function: &str, what: &str, len_name: &str, pointer: *const T, len: usize) -> Result<&'a [T], Status> {
     if len == 0 {
         return Ok(&[]);
     }
     if pointer.is_null() {
-        return Err(core.refuse(function, &format!("{what} is NULL but {len_name} = {len}")));
+        return Err(refuse_null(core, function, what, len_name, len));
     }
     Ok(std::slice::from_raw_parts(pointer, len))
 }
 
 /// # Safety
 /// `pointer` null or valid for `len` writes.
+#[inline]
 pub unsafe fn slice_mut<'a, T>(core: &Core<impl Model>, function: &str, what: &str, len_name: &str, pointer: *mut T, len: usize) -> Result<&'a mut [T], Status> {
     if len == 0 {
         return Ok(&mut []);
     }
     if pointer.is_null() {
-        return Err(core.refuse(function, &format!("{what} is NULL but {len_name} = {len}")));
+        return Err(refuse_null(core, function, what, len_name, len));
     }
     Ok(std::slice::from_raw_parts_mut(pointer, len))
 }

@@ -145,14 +145,14 @@ impl FrictionController {
     /// The law at the due sample from inputs `x`, evaluated once per sample and input set.
     fn serve(&mut self, x: [f64; 5]) -> ControlOutput {
         let k = self.next_sample;
-        match self.served {
+        match &self.served {
             Some(s) if s.sample == k && s.tuning == self.tuning && same_inputs(&s.inputs, &x) => {}
             _ => {
                 let evaluation = evaluate(&self.controller, self.sample_time(k), &x);
                 self.served = Some(Served { sample: k, inputs: x, tuning: self.tuning, evaluation });
             }
         }
-        self.served.map(|s| *s.evaluation.output()).unwrap_or_default()
+        self.served.as_ref().map(|s| *s.evaluation.output()).unwrap_or_default()
     }
 
     fn sample_due_now(&self) -> bool {
@@ -164,14 +164,15 @@ impl FrictionController {
     /// it holds until the next sample, also when the inputs changed since. That change is the
     /// Jacobi pattern (u read before the inputs of its instant were set), which is reported.
     fn undelayed_sample(
-        &self,
+        served: &Option<Served>,
+        tuning: u32,
         controller: &mut Controller,
         k: u64,
         t_k: f64,
         x: &[f64; 5],
         warn: &mut dyn Warn,
     ) -> Result<ControlOutput, StepError> {
-        match self.served {
+        match served {
             Some(s) if s.sample == k => {
                 let unchanged = same_inputs(&s.inputs, x);
                 if !unchanged {
@@ -179,16 +180,58 @@ impl FrictionController {
                         "u was read at t = {t_k} before the inputs of that instant were set (they changed between the read and doStep): this master exchanges values Jacobi-style, so u reaches the plant one communication step late and the observer modes (mode 1, 2) may chatter; set computation_delay = 1 for a controller built for that delay"
                     ));
                 }
-                let now = if unchanged && s.tuning == self.tuning { s.evaluation } else { evaluate(controller, t_k, x) };
+                let fresh;
+                let now = if unchanged && s.tuning == tuning {
+                    &s.evaluation
+                } else {
+                    fresh = evaluate(controller, t_k, x);
+                    &fresh
+                };
                 let served = *s.evaluation.output();
-                controller.commit(t_k, &now, served.u, now.output().u_unsaturated).map_err(StepError::from)?;
+                controller.advance(t_k, now, served.u, now.output().u_unsaturated).map_err(StepError::from)?;
                 Ok(served)
             }
             _ => {
                 let now = evaluate(controller, t_k, x);
                 let out = *now.output();
-                controller.commit(t_k, &now, out.u, out.u_unsaturated).map_err(StepError::from)
+                controller.advance(t_k, &now, out.u, out.u_unsaturated).map_err(StepError::from)
             }
+        }
+    }
+}
+
+impl FrictionController {
+    /// Every sample due in [time, end): those after `time` see the inputs held from `time`.
+    /// Advances the controller (and the delayed command) in place and returns the next sample
+    /// number and the held output; on error the controller and the delayed command are partly
+    /// advanced (the caller restores them).
+    fn run_samples(&mut self, x: &[f64; 5], time: f64, end: f64, warn: &mut dyn Warn) -> Result<(u64, Option<ControlOutput>), StepError> {
+        let mut next = self.next_sample;
+        let mut held = self.held;
+        loop {
+            let t_k = self.sample_time(next);
+            if t_k > end || same_instant(t_k, end) {
+                return Ok((next, held));
+            }
+            if t_k > time && !same_instant(t_k, time) {
+                warn.warn(SLOW_MASTER, &format!(
+                    "sample at t = {t_k} falls inside the communication step [{time}, {end}]: it uses the inputs of t = {time} (the master samples slower than sample_period = {})",
+                    self.controller.sample_period()
+                ));
+            }
+            let t_next = self.sample_time(next + 1);
+            let output = match self.delay.as_mut() {
+                Some(delay) => {
+                    // The command in force on [t_k, t_k+1); the sample computes the next one.
+                    let acting = *delay.command();
+                    let external = external_reference(x);
+                    delay.sample(&mut self.controller, t_k, t_next, x[0], x[1], &external).map_err(StepError::from)?;
+                    acting
+                }
+                None => Self::undelayed_sample(&self.served, self.tuning, &mut self.controller, next, t_k, x, warn)?,
+            };
+            held = Some(output);
+            next += 1;
         }
     }
 }
@@ -288,43 +331,21 @@ impl Model for FrictionController {
             )));
         }
         let x = inputs(values);
-        let mut next = self.next_sample;
-        let mut held = self.held;
-        let mut controller = self.controller;
-        let mut delay = self.delay;
-        // Every sample due in [time, end): those after `time` see the inputs held from `time`.
-        loop {
-            let t_k = self.sample_time(next);
-            if t_k > end || same_instant(t_k, end) {
-                break;
+        // The samples advance the controller in place; a failure puts this copy back, so that
+        // it leaves the state as it was (one copy of the controller per step, not three).
+        let before = (self.controller, self.delay);
+        match self.run_samples(&x, time, end, warn) {
+            Ok((next, held)) => {
+                self.next_sample = next;
+                self.held = held;
+                self.time = end;
+                Ok(())
             }
-            if t_k > time && !same_instant(t_k, time) {
-                warn.warn(SLOW_MASTER, &format!(
-                    "sample at t = {t_k} falls inside the communication step [{time}, {end}]: it uses the inputs of t = {time} (the master samples slower than sample_period = {})",
-                    controller.sample_period()
-                ));
+            Err(e) => {
+                (self.controller, self.delay) = before;
+                Err(e)
             }
-            let output = match delay.as_mut() {
-                Some(delay) => {
-                    // The command in force on [t_k, t_k+1); the sample computes the next one.
-                    let acting = *delay.command();
-                    let t_next = self.sample_time(next + 1);
-                    let external = external_reference(&x);
-                    delay.sample(&mut controller, t_k, t_next, x[0], x[1], &external).map_err(StepError::from)?;
-                    acting
-                }
-                None => self.undelayed_sample(&mut controller, next, t_k, &x, warn)?,
-            };
-            held = Some(output);
-            next += 1;
         }
-        // Commit only once every sample succeeded, so a failure leaves the state as it was.
-        self.controller = controller;
-        self.next_sample = next;
-        self.held = held;
-        self.delay = delay;
-        self.time = end;
-        Ok(())
     }
 
     fn retune(&mut self, values: &[f64]) -> Result<(), String> {

@@ -96,11 +96,16 @@ impl Model for LuGreBallScrew {
     }
 
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
+        // The state derivatives also follow the inputs, and an extreme torque can overflow qddot:
+        // the core refuses to serve a non-finite local, without holding back the outputs.
+        let [_, acceleration, bristle_rate] = self.plant.derivative(&self.state.to_array(), applied_torque(values));
+        let friction = &self.plant.friction;
         let outputs = [
             (Var::q, self.state.position),
             (Var::qdot, self.state.velocity),
             (Var::z, self.state.bristle_deflection),
-            (Var::T_f, self.plant.friction_torque(&self.state)),
+            // Eq. 5 from the zdot just computed: `friction_torque` bit for bit, one exp fewer.
+            (Var::T_f, friction.stiffness * self.state.bristle_deflection + friction.damping * bristle_rate),
             (Var::q_meas, self.measured_position()),
         ];
         // The integrator refuses non-finite states and `new`/`retune` refuse states whose
@@ -109,9 +114,6 @@ impl Model for LuGreBallScrew {
         if let Some((var, value)) = outputs.iter().find(|(_, value)| !value.is_finite()) {
             return Err(format!("output {} = {value} is not finite", VARIABLES[var.index()].name));
         }
-        // The state derivatives also follow the inputs, and an extreme torque can overflow qddot:
-        // the core refuses to serve a non-finite local, without holding back the outputs.
-        let [_, acceleration, bristle_rate] = self.plant.derivative(&self.state.to_array(), applied_torque(values));
         values[Var::qddot.index()] = acceleration;
         values[Var::zdot.index()] = bristle_rate;
         for (var, value) in outputs {
