@@ -367,9 +367,17 @@ class _Problem:
 
 
 def _ci(result, names, m: int) -> dict:
+    """Linearised 95 % intervals from the final Jacobian. The residual (mostly quantisation) is
+    not white: the variance is scaled by m/m_eff, m_eff = m*(1 - rho)/(1 + rho) from the lag-1
+    autocorrelation rho of the residual (an AR(1) reading). Still an optimistic bound: it
+    leaves out every model error (the fit assumes the LuGre model is the plant)."""
     J = result.jac
     dof = max(1, m - len(names))
     s2 = 2 * result.cost / dof
+    r = np.asarray(result.fun, dtype=float)
+    rho = float(np.corrcoef(r[:-1], r[1:])[0, 1]) if len(r) > 3 and np.std(r) > 0 else 0.0
+    rho = min(max(rho, 0.0), 0.99)
+    s2 *= (1 + rho) / (1 - rho)
     try:
         cov_x = s2 * np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
@@ -425,3 +433,134 @@ def identify(log: dict, J: float = DEFAULT_J, stride: int = 5, progress=None) ->
 
 def _fmt(p: dict) -> str:
     return ", ".join(f"{k} {p[k]:.5g}" for k in PARAMETERS if k in p)
+
+
+# ---- output -----------------------------------------------------------------------------
+
+def params_json(fit: Fit) -> dict:
+    """The seven parameters, ci95 (the same keys, each [lo, hi]) and rms_residual (rad)."""
+    out = {k: float(fit.params[k]) for k in PARAMETERS}
+    out["ci95"] = {k: [float(a) for a in fit.ci95[k]] for k in PARAMETERS}
+    out["rms_residual"] = float(fit.rms_residual)
+    return out
+
+
+def write_params_json(path, fit: Fit) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(params_json(fit), indent=2) + "\n")
+    return path
+
+
+def validation_figure(log: dict, fit: Fit, path, title: str = "") -> Path:
+    """Measured against simulated q (the identified model from rest, one offset per episode
+    as in the fit), and the residual in encoder counts."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    t = np.asarray(log["time"])[fit.grid]
+    q = np.asarray(log["q"])[fit.grid]
+    res = encoder_resolution(log["q"]) or 1.0
+    fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True)
+    fig.suptitle(title or "Identification: measured q against the identified model", fontsize=11)
+    ax1.plot(t, q, "k", lw=1.6, label="measured q (encoder)")
+    ax1.plot(t, fit.q_sim, "tab:orange", lw=0.9, ls="--", label="simulated q, identified parameters")
+    ax1.set_ylabel("q [rad]")
+    ax2.plot(t, np.asarray(log["u"])[fit.grid], "tab:blue", lw=0.8)
+    ax2.set_ylabel("u [N.m]")
+    ax3.plot(t, (q - fit.q_sim) / res, "tab:red", lw=0.6)
+    ax3.set_ylabel("measured - simulated\n[counts]" if res != 1.0 else "measured - simulated [rad]")
+    ax3.set_xlabel("time [s]")
+    ax1.legend(loc="best", fontsize=8)
+    for ax in (ax1, ax2, ax3):
+        ax.grid(True, alpha=0.4)
+    text = ", ".join(f"{k} {fit.params[k]:.4g}" for k in PARAMETERS)
+    fig.text(0.01, 0.005, text + f"; RMS residual {fit.rms_residual:.2e} rad", fontsize=7)
+    fig.subplots_adjust(left=0.11, right=0.98, top=0.94, bottom=0.09, hspace=0.25)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# ---- identify, then control (issue 12, part 5) -------------------------------------------
+
+# The experimenter's rough guess of the case-2 plant's break-away torque (the true T_s is 0.22).
+CASE2_TORQUE_SCALE = 0.25
+
+
+def case2_plant() -> dict:
+    """The seven friction parameters of the paper's case-2 plant (defaults, CASE2_FACTORS)."""
+    from .loop import case_parameters
+    from .slave import start_values
+    defaults = start_values(PLANT_FMU)
+    return {k: float({**defaults, **case_parameters(2)}[k]) for k in PARAMETERS}
+
+
+def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_counts: int = 40_000,
+                          torque_scale: float = CASE2_TORQUE_SCALE, J: float = DEFAULT_J, progress=None) -> dict:
+    """Identifies the case-2 plant from the designed experiment (q from the encoder), then runs
+    SOB on the case-2 plant with the identified parameters as the controller's nominal model,
+    beside SOB on case 1 and on case 2 with the nominal (paper) model.
+
+    Returns {"true", "fit", "log", "runs": {"case1": Run, "case2_nominal": Run,
+    "case2_identified": Run}, "ratio": RMS e identified / RMS e case 1}."""
+    from . import excitation as X
+    from . import study as S
+    true = case2_plant()
+    t, u, _ = X.design(torque_scale, step)
+    log = run_plant(true, t, u, encoder_counts=encoder_counts, J=J)
+    fit = identify(log, J=J, progress=progress)
+    nominal = {"J": J, **fit.params}
+    runs = {"case1": S.run_scenario(1, 1, stop=stop, step=step),
+            "case2_nominal": S.run_scenario(1, 2, stop=stop, step=step),
+            "case2_identified": S.run_scenario(1, 2, stop=stop, step=step, controller_values=nominal)}
+    ratio = runs["case2_identified"].metrics["rms_e"] / runs["case1"].metrics["rms_e"]
+    return {"true": true, "fit": fit, "log": log, "runs": runs, "ratio": ratio}
+
+
+def identify_then_control_markdown(result: dict, stop: float) -> str:
+    fit, true = result["fit"], result["true"]
+    intro = (f"Identify, then control: the case-2 plant (friction doubled) identified from the designed open-loop "
+             f"experiment (torque scale {CASE2_TORQUE_SCALE:g} N.m, q from a 40000-count encoder, "
+             f"{len(result['log']['time'])} samples, {fit.wall:.1f} s, {fit.simulations} plant simulations), then SOB "
+             f"on the case-2 plant with the identified parameters as the controller's nominal model "
+             f"(Gauss-Seidel, computation_delay 0, 0-{stop:g} s). ratio: RMS e over case 1's.")
+    rows = [[k, f"{true[k]:.5g}", f"{fit.params[k]:.5g}", f"{100 * (fit.params[k] / true[k] - 1):+.3f}",
+             f"[{fit.ci95[k][0]:.5g}, {fit.ci95[k][1]:.5g}]"] for k in PARAMETERS]
+    from .study import markdown_table
+    t1 = markdown_table(["parameter", "true", "identified", "error [%]", "95 % interval"], rows, text_columns=1)
+    e1 = result["runs"]["case1"].metrics["rms_e"]
+    rows2 = [[name, f"{result['runs'][key].metrics['rms_e']:.3e}", f"{result['runs'][key].metrics['rms_e'] / e1:.2f}"]
+             for key, name in (("case1", "case 1, nominal model"), ("case2_nominal", "case 2, nominal model"),
+                               ("case2_identified", "case 2, identified model"))]
+    t2 = markdown_table(["SOB", "RMS e [rad]", "ratio"], rows2, text_columns=1)
+    return intro + "\n\n" + t1 + "\n" + t2
+
+
+def identify_then_control_figure(result: dict, path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from .metrics import tracking_error
+    fig, ax = plt.subplots(1, 1, figsize=(9, 5.0))
+    styles = {"case1": ("case 1, nominal model", "tab:blue"),
+              "case2_nominal": ("case 2, nominal model", "tab:red"),
+              "case2_identified": ("case 2, identified model", "tab:green")}
+    for key, (label, color) in styles.items():
+        run = result["runs"][key]
+        e = np.abs(tracking_error(run.traces))
+        ax.semilogy(run.traces["time"], np.where(e > 0, e, np.nan), color=color, lw=0.7,
+                    label=f"{label}: RMS e {run.metrics['rms_e']:.2e} rad")
+    ax.set_title("SOB: identify the case-2 plant, then use it as the nominal model", fontsize=11)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("abs(e) [rad]")
+    ax.grid(True, which="major", alpha=0.4)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.92, bottom=0.11)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
