@@ -5,6 +5,7 @@
          and the friction step; summary tables, traces, figures
   sensing  the loop on the encoder reading q_meas: modes 0-5 x encoder x velocity source x case
   bench  where the time goes: the same loop over the real and the inert FMUs, and the figures
+  identify  LuGre parameters from a logged open-loop experiment, and the experiment's design
 """
 
 from __future__ import annotations
@@ -95,12 +96,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     s.add_argument("--no-traces", action="store_true", help="skip the per-run trace CSVs")
     s.add_argument("--no-sensing", action="store_true", help="skip the sensing rows and the RFNN learning rows")
+    s.add_argument("--no-identification", action="store_true", help="skip the identify-then-control row")
 
     q = sub.add_parser("sensing", help="the loop closed on plant.q_meas: modes 0-5 x encoder_counts x "
                                        "velocity_source 1, 2 x case 1, 2 (sensing.md, sensing.csv, a figure)")
     common(q)
     q.add_argument("--out", type=Path, default=Path("results"), help="output directory (default results)")
     q.add_argument("--no-figures", action="store_true", help="skip the figure")
+
+    from .identify_cli import add_parser as add_identify_parser
+    add_identify_parser(sub)
 
     b = sub.add_parser("bench", help="time the loop over the real and the inert FMUs, and the figures")
     common(b)
@@ -132,7 +137,8 @@ def cmd_study(args, parser) -> int:
     _check_fmus(parser, PLANT_FMU, CONTROLLER_FMU)
     result = S.study(stop=args.stop, step=args.step, out=args.out, figures=not args.no_figures,
                      traces_csv=not args.no_traces, masters=args.masters, delays=args.delays,
-                     friction_step=not args.no_friction_step, sensing=not args.no_sensing)
+                     friction_step=not args.no_friction_step, sensing=not args.no_sensing,
+                     identification=not args.no_identification)
     print(result["markdown"], end="")
     return 0
 
@@ -198,4 +204,6 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     sub = {a.dest: a for a in parser._actions if isinstance(a, argparse._SubParsersAction)}["command"]
-    return {"run": cmd_run, "study": cmd_study, "sensing": cmd_sensing, "bench": cmd_bench}[args.command](args, sub.choices[args.command])
+    from .identify_cli import cmd_identify
+    return {"run": cmd_run, "study": cmd_study, "sensing": cmd_sensing, "bench": cmd_bench,
+            "identify": cmd_identify}[args.command](args, sub.choices[args.command])

@@ -372,7 +372,8 @@ def write_friction_step_csv(path, step_runs: list[StepRun], stop: float) -> Path
 def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool = True,
           traces_csv: bool = True, progress=sys.stderr, period: float = REFERENCE_PERIOD,
           plant_values: dict | None = None, controller_values: dict | None = None,
-          masters=MASTERS, delays=DELAYS, friction_step: bool = True, sensing: bool = True) -> dict:
+          masters=MASTERS, delays=DELAYS, friction_step: bool = True, sensing: bool = True,
+          identification: bool = True) -> dict:
     """3 modes x 2 cases for each master x computation_delay, then the friction step (when
     `friction_step` and stop >= FS.shortest_stop()). Writes into `out`: summary.md,
     summary.csv, friction_step.csv, runs/<master>_delay<d>/case<C>_<mode>.csv,
@@ -439,6 +440,10 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
         say(f"RFNN learning: case 2, two runs ... {sum(r.wall for r in learning_runs.values()):.2f} s")
         timing["runs"] += sum(r.wall for r in sensing_runs.values()) + sum(r.wall for r in learning_runs.values())
 
+    identified = run_identification_row(stop, step, say) if identification else None
+    if identified is not None:
+        timing["runs"] += identified["fit"].wall + sum(r.wall for r in identified["runs"].values())
+
     markdown = summary_markdown(runs, stop, step, period)
     if step_runs:
         markdown += "\n" + friction_step_markdown(step_runs, stop)
@@ -447,6 +452,10 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
         markdown += "\n" + SN.sensing_markdown(sensing_rows, stop)
         markdown += "\n" + SN.rfnn_learning_markdown(learning_runs, stop, period)
         files.append(SN.write_sensing_csv(out / "sensing.csv", sensing_rows))
+    if identified is not None:
+        from . import identify as I
+        markdown += "\n" + I.identify_then_control_markdown(identified, stop)
+        files.append(I.write_params_json(out / "identification_case2.json", identified["fit"]))
     (out / "summary.md").write_text(markdown)
     files += [out / "summary.md", write_summary_csv(out / "summary.csv", runs)]
 
@@ -460,6 +469,8 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
             if kept:
                 figs.append(SN.sensing_figure(kept, 40_000, out / "figures" / "sensing_case1_abs_error_log.png", ideal,
                                               sensing_runs.get((1, 1, 40_000, 2))))
+        if identified is not None:
+            figs += identification_figures(identified, out / "figures")
         timing["figures"] = time.perf_counter() - t0
         files += figs
         say(f"figures: {len(figs)} PNG in {out / 'figures'} ... {timing['figures']:.2f} s")
@@ -467,6 +478,27 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
     say(f"study: {timing['total']:.2f} s (closed loops {timing['runs']:.2f} s, trace CSVs {timing['csv']:.2f} s, "
         f"figures {timing['figures']:.2f} s)")
     return {"runs": runs, "step_runs": step_runs, "markdown": markdown, "timing": timing, "files": files}
+
+
+def run_identification_row(stop: float, step: float, say) -> dict | None:
+    """Identify, then control (cosim.identify.identify_then_control): the case-2 plant
+    identified from the designed experiment, SOB with the identified nominal model. Needs
+    stop >= one reference period."""
+    if stop < REFERENCE_PERIOD:
+        say(f"identify-then-control skipped: it needs --stop >= {REFERENCE_PERIOD:g} s")
+        return None
+    from . import identify as I
+    result = I.identify_then_control(stop=stop, step=step)
+    say(f"identify-then-control: case 2 identified in {result['fit'].wall:.2f} s, SOB RMS e "
+        f"{result['runs']['case2_identified'].metrics['rms_e']:.3e} rad = {result['ratio']:.2f} x case 1")
+    return result
+
+
+def identification_figures(result: dict, directory: Path) -> list[Path]:
+    from . import identify as I
+    return [I.identify_then_control_figure(result, directory / "identify_then_control_case2_sob_abs_error_log.png"),
+            I.validation_figure(result["log"], result["fit"], directory / "identification_case2_validation.png",
+                                "Identification of the case-2 plant: measured q against the identified model")]
 
 
 def _write_figures(runs: list[Run], step_runs: list[StepRun], directory: Path, period: float) -> list[Path]:
