@@ -5,6 +5,7 @@
          and the friction step; summary tables, traces, figures
   sensing  the loop on the encoder reading q_meas: modes 0-5 x encoder x velocity source x case
   bench  where the time goes: the same loop over the real and the inert FMUs, and the figures
+  sweep  Monte Carlo robustness sweep on Dask (cosim/sweep.py, docs/robustness.md)
 """
 
 from __future__ import annotations
@@ -105,6 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="time the loop over the real and the inert FMUs, and the figures")
     common(b)
     b.add_argument("--repeat", type=int, default=3, help="runs per measurement, the best is kept (default 3)")
+
+    from .sweep import add_parser as add_sweep_parser  # imports no Dask until the command runs
+    add_sweep_parser(sub)
     return p
 
 
@@ -198,4 +202,6 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     sub = {a.dest: a for a in parser._actions if isinstance(a, argparse._SubParsersAction)}["command"]
-    return {"run": cmd_run, "study": cmd_study, "sensing": cmd_sensing, "bench": cmd_bench}[args.command](args, sub.choices[args.command])
+    from .sweep import cmd as cmd_sweep
+    return {"run": cmd_run, "study": cmd_study, "sensing": cmd_sensing, "bench": cmd_bench,
+            "sweep": cmd_sweep}[args.command](args, sub.choices[args.command])
