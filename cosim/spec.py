@@ -235,7 +235,7 @@ def check_spec(raw: dict, plant_fmu, controller_fmu) -> Spec:
         if q is not None:
             if d.scales or d.fraction_of_stop:
                 raise SpecError(f"{where}: 'scales' and 'fraction_of_stop' are for factors (bare names)")
-            var = target_var(where, name, inputs_ok=d.step_at is not None)
+            var = target_var(where, name, inputs_ok=True)
             if d.step_at is not None and var.causality != "input":
                 raise SpecError(f"{where}: step_at is for inputs; {name} is a {var.causality}")
             if var.causality == "input" and d.step_at is None:

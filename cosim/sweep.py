@@ -97,8 +97,8 @@ def read_results(directory) -> dict:
     """results.parquet of a sweep as {column: numpy array} (strings as object arrays)."""
     import pyarrow.parquet as pq
     table = pq.read_table(Path(directory) / "results.parquet")
-    return {name: np.asarray(table.column(name).to_pylist(),
-                             dtype=object if table.schema.field(name).type == "string" else float)
+    kinds = {"string": object, "int64": np.int64}
+    return {name: np.asarray(table.column(name).to_pylist(), dtype=kinds.get(str(table.schema.field(name).type), float))
             for name in table.schema.names}
 
 
