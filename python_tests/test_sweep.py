@@ -286,14 +286,19 @@ def _assert_every_run_once(out, runs, modes, seed=11, stop=10.0):
 
 
 def test_killing_a_worker_mid_sweep_leaves_every_run_in_the_results_once(scheduler, tmp_path):
+    from distributed import Client
     extra = _worker(scheduler)
     try:
-        _wait_workers(scheduler, 2)
-        out = tmp_path / "killed"
-        proc = _sweep_proc(scheduler, out, runs=40)
-        seen = _wait_rows(out / "results.parquet", proc)
-        assert proc.poll() is None and 0 < seen < 80, "the sweep ended before the kill"
-        os.killpg(extra.pid, signal.SIGKILL)   # the worker dies with tasks running and queued on it
+        with Client(scheduler, timeout=30) as c:
+            c.wait_for_workers(2, timeout=60)
+            before = set(c.scheduler_info()["workers"])
+            out = tmp_path / "killed"
+            proc = _sweep_proc(scheduler, out, runs=40)
+            seen = _wait_rows(out / "results.parquet", proc)
+            assert proc.poll() is None and 0 < seen < 80, "the sweep ended before the kill"
+            busy = {w for w, tasks in c.processing().items() if tasks}
+            os.killpg(extra.pid, signal.SIGKILL)   # the worker dies with its tasks running
+        assert len(busy & before) == 2, "both workers should have had tasks at the kill"
         extra.wait(timeout=10)
         stdout, stderr = proc.communicate(timeout=180)
         assert proc.returncode == 0, stderr
