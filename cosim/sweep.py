@@ -199,8 +199,10 @@ def _client(workers: int | None, scheduler: str | None):
 def sweep(runs: int, out, modes=DEFAULT_MODES, spec=None, seed: int = 0, stop: float = 20.0,
           workers: int | None = None, scheduler: str | None = None, batch: int = 4, figures: bool = True,
           plant_fmu=None, controller_fmu=None, progress=sys.stderr, log=sys.stderr) -> dict:
-    """Runs (or resumes) a sweep; returns {"results": path, "done", "failed", "lost", "new",
-    "wall", "summary": markdown, "figures": [paths], "interrupted": bool}."""
+    """Runs (or resumes) a sweep; returns {"results": path, "done", "total", "failed", "lost", "new",
+    "wall" (s, cluster start included), "cluster_start" (s: client, cluster and the FMU plugin),
+    "rate" (new runs per second after the cluster start), "summary": markdown, "figures": [paths],
+    "interrupted": bool}."""
     from .loop import CONTROLLER_FMU, PLANT_FMU
     from .sweep_worker import ShipFMUs, run_batch, sha256
     plant_fmu = Path(plant_fmu or PLANT_FMU)
@@ -226,7 +228,7 @@ def sweep(runs: int, out, modes=DEFAULT_MODES, spec=None, seed: int = 0, stop: f
     token = hashlib.sha256(json.dumps(meta, sort_keys=True).encode()).hexdigest()[:12]
     batches = [todo[i:i + batch] for i in range(0, len(todo), max(1, batch))]
     t0 = time.perf_counter()
-    lost, new, interrupted = [], 0, False
+    lost, new, interrupted, started = [], 0, False, None
     fmus = {"plant": (str(plant_fmu), digests["plant"]), "ctrl": (str(controller_fmu), digests["ctrl"])}
     du_chatter = checked.success["du_chatter"]
 
@@ -242,6 +244,7 @@ def sweep(runs: int, out, modes=DEFAULT_MODES, spec=None, seed: int = 0, stop: f
             plugin = ShipFMUs({digests["plant"]: (plant_fmu.name, plant_fmu.read_bytes()),
                                digests["ctrl"]: (controller_fmu.name, controller_fmu.read_bytes())})
             client.register_plugin(plugin, name=plugin.name)
+            started = time.perf_counter()
             window = lambda: 4 * max(1, sum(client.nthreads().values())) + 2  # noqa: E731
             limit, limit_at = window(), time.monotonic()
             pending = iter(enumerate(batches))
@@ -297,6 +300,8 @@ def sweep(runs: int, out, modes=DEFAULT_MODES, spec=None, seed: int = 0, stop: f
     store.flush(force=True)
     wall = time.perf_counter() - t0
     result = {"results": store.path, "new": new, "lost": lost, "wall": wall, "interrupted": interrupted,
+              "cluster_start": (started - t0) if started else 0.0,
+              "rate": new / (time.perf_counter() - started) if started and new else 0.0,
               "done": sum(1 for d in range(runs) for m in modes if (d, m) in store.rows), "total": total}
     if interrupted:
         print(f"interrupted: {result['done']} of {total} runs in {store.path}; run the same command again "
@@ -401,8 +406,8 @@ def cmd(args, parser) -> int:
         return 130
     print(result["summary"], end="")
     lost = len(result["lost"])
-    print(f"sweep: {result['new']} runs in {result['wall']:.1f} s, {result['done']} of {result['total']} in "
-          f"{result['results']}" + (f"; {lost} lost to the cluster: run again to resume" if lost else ""),
+    print(f"sweep: {result['new']} runs in {result['wall']:.1f} s (cluster start {result['cluster_start']:.1f} s, "
+          f"then {result['rate']:.1f} runs/s), {result['done']} of {result['total']} in {result['results']}" + (f"; {lost} lost to the cluster: run again to resume" if lost else ""),
           file=sys.stderr)
     for p in result["figures"]:
         print(f"figure: {p}", file=sys.stderr)

@@ -321,3 +321,9 @@ def test_a_killed_sweep_resumes_where_it_stopped(scheduler, tmp_path):
     assert proc.returncode == 0, stderr
     assert f"resuming {out}: {kept} of 60 runs" in stderr and f"sweep: {60 - kept} runs" in stderr
     _assert_every_run_once(out, 30, (0, 1))
+
+
+def test_docs_show_the_default_spec_as_it_is():
+    text = (ROOT / "docs" / "robustness.md").read_text()
+    block = text.split("```json\n", 1)[1].split("\n```", 1)[0]
+    assert json.loads(block) == SP.default_spec()
