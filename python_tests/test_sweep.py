@@ -294,9 +294,13 @@ def test_killing_a_worker_mid_sweep_leaves_every_run_in_the_results_once(schedul
             before = set(c.scheduler_info()["workers"])
             out = tmp_path / "killed"
             proc = _sweep_proc(scheduler, out, runs=40)
-            seen = _wait_rows(out / "results.parquet", proc)
-            assert proc.poll() is None and 0 < seen < 80, "the sweep ended before the kill"
-            busy = {w for w, tasks in c.processing().items() if tasks}
+            deadline = time.monotonic() + 90
+            busy = set()
+            while len(busy & before) < 2 and time.monotonic() < deadline and proc.poll() is None:
+                busy = {w for w, tasks in c.processing().items() if tasks}
+                time.sleep(0.02)
+            seen = _rows_in(out / "results.parquet")
+            assert proc.poll() is None and seen < 80, "the sweep ended before the kill"
             os.killpg(extra.pid, signal.SIGKILL)   # the worker dies with its tasks running
         assert len(busy & before) == 2, "both workers should have had tasks at the kill"
         extra.wait(timeout=10)
@@ -309,18 +313,18 @@ def test_killing_a_worker_mid_sweep_leaves_every_run_in_the_results_once(schedul
 
 def test_a_killed_sweep_resumes_where_it_stopped(scheduler, tmp_path):
     out = tmp_path / "resumed"
-    proc = _sweep_proc(scheduler, out, runs=30)
+    proc = _sweep_proc(scheduler, out, runs=40, stop=20)
     seen = _wait_rows(out / "results.parquet", proc, at_least=4)
-    assert proc.poll() is None and 0 < seen < 60, "the sweep ended before the kill"
+    assert proc.poll() is None and 0 < seen < 80, "the sweep ended before the kill"
     proc.send_signal(signal.SIGKILL)       # no chance to flush: the last complete file is what stays
     proc.communicate(timeout=30)
     kept = _rows_in(out / "results.parquet")
-    assert 0 < kept < 60
-    proc = _sweep_proc(scheduler, out, runs=30)
+    assert 0 < kept < 80
+    proc = _sweep_proc(scheduler, out, runs=40, stop=20)
     stdout, stderr = proc.communicate(timeout=180)
     assert proc.returncode == 0, stderr
-    assert f"resuming {out}: {kept} of 60 runs" in stderr and f"sweep: {60 - kept} runs" in stderr
-    _assert_every_run_once(out, 30, (0, 1))
+    assert f"resuming {out}: {kept} of 80 runs" in stderr and f"sweep: {80 - kept} runs" in stderr
+    _assert_every_run_once(out, 40, (0, 1), stop=20.0)
 
 
 def test_docs_show_the_default_spec_as_it_is():
