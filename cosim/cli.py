@@ -1,4 +1,4 @@
-"""Command line of the co-simulation: `python -m cosim {run,study,bench} ...`.
+"""Command line of the co-simulation: `python -m cosim {run,study,sensing,bench,identify,sweep} ...`.
 
   run    one scenario (mode x case), all traces to a CSV
   study  the paper's simulation study: 3 modes x 2 cases for each master x computation_delay,
@@ -6,6 +6,7 @@
   sensing  the loop on the encoder reading q_meas: modes 0-5 x encoder x velocity source x case
   bench  where the time goes: the same loop over the real and the inert FMUs, and the figures
   identify  LuGre parameters from a logged open-loop experiment, and the experiment's design
+  sweep  Monte Carlo robustness sweep on Dask (cosim/sweep.py, docs/robustness.md)
 """
 
 from __future__ import annotations
@@ -110,6 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="time the loop over the real and the inert FMUs, and the figures")
     common(b)
     b.add_argument("--repeat", type=int, default=3, help="runs per measurement, the best is kept (default 3)")
+
+    from .sweep import add_parser as add_sweep_parser  # imports no Dask until the command runs
+    add_sweep_parser(sub)
     return p
 
 
@@ -205,5 +209,6 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     sub = {a.dest: a for a in parser._actions if isinstance(a, argparse._SubParsersAction)}["command"]
     from .identify_cli import cmd_identify
+    from .sweep import cmd as cmd_sweep
     return {"run": cmd_run, "study": cmd_study, "sensing": cmd_sensing, "bench": cmd_bench,
-            "identify": cmd_identify}[args.command](args, sub.choices[args.command])
+            "identify": cmd_identify, "sweep": cmd_sweep}[args.command](args, sub.choices[args.command])
