@@ -98,6 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-traces", action="store_true", help="skip the per-run trace CSVs")
     s.add_argument("--no-sensing", action="store_true", help="skip the sensing rows and the RFNN learning rows")
     s.add_argument("--no-identification", action="store_true", help="skip the identify-then-control row")
+    s.add_argument("--no-baselines", action="store_true", help="skip the modes beyond the paper (3-5)")
 
     q = sub.add_parser("sensing", help="the loop closed on plant.q_meas: modes 0-5 x encoder_counts x "
                                        "velocity_source 1, 2 x case 1, 2 (sensing.md, sensing.csv, a figure)")
@@ -142,7 +143,7 @@ def cmd_study(args, parser) -> int:
     result = S.study(stop=args.stop, step=args.step, out=args.out, figures=not args.no_figures,
                      traces_csv=not args.no_traces, masters=args.masters, delays=args.delays,
                      friction_step=not args.no_friction_step, sensing=not args.no_sensing,
-                     identification=not args.no_identification)
+                     identification=not args.no_identification, baselines=not args.no_baselines)
     print(result["markdown"], end="")
     return 0
 

@@ -25,7 +25,7 @@ import numpy as np
 from . import study as S
 from .metrics import REFERENCE_PERIOD, rms, tracking_error, window
 
-ALL_MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR", 3: "SMC+DOB", 4: "PID+FF", 5: "SOB+map"}
+ALL_MODES = S.ALL_MODES
 ENCODERS = (0, 40_000, 10_000, 4_000)
 SOURCES = (1, 2)
 SOURCE_TEXT = {0: "qdot input", 1: "difference", 2: "observer"}

@@ -27,6 +27,8 @@ from .loop import CONTROLLER_FMU, PLANT_FMU, closed_loop
 from .metrics import REFERENCE_PERIOD, run_metrics, tracking_error
 
 MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR"}
+# With the modes beyond the paper (cosim/baselines.py, the sensing study).
+ALL_MODES = {**MODES, 3: "SMC+DOB", 4: "PID+FF", 5: "SOB+map"}
 CASES = (1, 2)
 MASTERS = ("gauss-seidel", "jacobi")
 DELAYS = (0, 1)
@@ -173,7 +175,7 @@ class Run:
 
     @property
     def label(self) -> str:
-        return MODES[self.mode]
+        return ALL_MODES[self.mode]
 
     @property
     def setting(self) -> tuple:
@@ -373,7 +375,7 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
           traces_csv: bool = True, progress=sys.stderr, period: float = REFERENCE_PERIOD,
           plant_values: dict | None = None, controller_values: dict | None = None,
           masters=MASTERS, delays=DELAYS, friction_step: bool = True, sensing: bool = True,
-          identification: bool = True) -> dict:
+          identification: bool = True, baselines: bool = True) -> dict:
     """3 modes x 2 cases for each master x computation_delay, then the friction step (when
     `friction_step` and stop >= FS.shortest_stop()). Writes into `out`: summary.md,
     summary.csv, friction_step.csv, runs/<master>_delay<d>/case<C>_<mode>.csv,
@@ -440,6 +442,13 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
         say(f"RFNN learning: case 2, two runs ... {sum(r.wall for r in learning_runs.values()):.2f} s")
         timing["runs"] += sum(r.wall for r in sensing_runs.values()) + sum(r.wall for r in learning_runs.values())
 
+    baseline_runs = []
+    paper_runs = [r for r in runs if r.setting == PAPER_SETTING]
+    if baselines and paper_runs:
+        from . import baselines as B
+        baseline_runs = B.run_baselines(stop, step, plant_values, controller_values, say)
+        timing["runs"] += sum(r.wall for r in baseline_runs)
+
     identified = run_identification_row(stop, step, say) if identification else None
     if identified is not None:
         timing["runs"] += identified["fit"].wall + sum(r.wall for r in identified["runs"].values())
@@ -452,6 +461,9 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
         markdown += "\n" + SN.sensing_markdown(sensing_rows, stop)
         markdown += "\n" + SN.rfnn_learning_markdown(learning_runs, stop, period)
         files.append(SN.write_sensing_csv(out / "sensing.csv", sensing_rows))
+    if baseline_runs:
+        markdown += "\n" + B.baselines_markdown(paper_runs, baseline_runs, stop)
+        files.append(B.write_baselines_csv(out / "baselines.csv", paper_runs, baseline_runs))
     if identified is not None:
         from . import identify as I
         markdown += "\n" + I.identify_then_control_markdown(identified, stop)
@@ -477,7 +489,8 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
     timing["total"] = time.perf_counter() - t_start
     say(f"study: {timing['total']:.2f} s (closed loops {timing['runs']:.2f} s, trace CSVs {timing['csv']:.2f} s, "
         f"figures {timing['figures']:.2f} s)")
-    return {"runs": runs, "step_runs": step_runs, "markdown": markdown, "timing": timing, "files": files}
+    return {"runs": runs, "step_runs": step_runs, "baseline_runs": baseline_runs, "markdown": markdown,
+            "timing": timing, "files": files}
 
 
 def run_identification_row(stop: float, step: float, say) -> dict | None:

@@ -380,7 +380,9 @@ def test_full_study_friction_step(full_study, tmp_path):
     assert m["rms_e_end"] <= 2 * m["rms_e_settled_end"] and m["rms_e_end"] <= 2e-5
     assert m["recovery_time"] <= 5.0
     assert 10 * m["rms_e_end"] <= steps[1].metrics["rms_e_end"]  # the adaptation pays off after the step too
-    step_table = result["markdown"].split("Friction step", 1)[1]
+    # The friction-step section: its text, then its table, up to the next section.
+    section = result["markdown"].split("Friction step", 1)[1].split("\n\n")
+    step_table = next(part for part in section if part.startswith("|"))
     assert [line.split("|")[1].strip() for line in step_table.splitlines() if line.startswith("| S")] == \
         ["SMC", "SOB", "SOB+RFNR"]
     rows = summary_rows(out / "friction_step.csv")
@@ -426,3 +428,27 @@ def test_sensing_command_writes_its_table_and_figure(tmp_path):
     assert all(np.isfinite(float(r["rms_e_rad"])) for r in rows)
     assert (tmp_path / "sensing.md").read_text() in p.stdout
     assert_readable_png(tmp_path / "figures" / "sensing_case1_abs_error_log.png")
+
+
+def test_full_study_baselines_beside_the_paper_at_the_same_effort(full_study):
+    """Issue "Beyond the paper": modes 3-5 in the study beside modes 0-2, compared at the same
+    control effort, and what they show (docs/study.md): with the right friction model the
+    paper's observer beats the PID, with doubled friction the PID wins; the learned map is no
+    worse than 2x SOB+RFNR in case 1."""
+    out, result = full_study
+    base = {(r.case, r.mode): r.metrics for r in result["baseline_runs"]}
+    assert sorted(base) == [(c, m) for c in (1, 2) for m in (3, 4, 5)]
+    paper = {(r.case, r.mode): r.metrics for r in result["runs"] if (r.master, r.delay) == ("gauss-seidel", 0)}
+    for (case, mode), m in base.items():
+        assert abs(m["rms_u"] / paper[(case, 2)]["rms_u"] - 1) <= 0.02, (case, mode)
+        # No chattering (that is ~6 N.m); the map's switch between its accelerating and
+        # decelerating tables at peak speed steps u by up to 0.1 N.m while it learns.
+        assert m["peak_du_after_1s"] <= (0.15 if mode == 5 else 0.05), (case, mode)
+    assert paper[(1, 2)]["rms_e"] * 4 <= base[(1, 4)]["rms_e"]  # case 1: SOB+RFNR beats the PID
+    assert base[(2, 4)]["rms_e"] * 3 <= paper[(2, 2)]["rms_e"]  # case 2: the PID beats SOB+RFNR
+    assert base[(1, 5)]["rms_e"] <= 2 * paper[(1, 2)]["rms_e"]
+    assert base[(2, 5)]["rms_e"] < paper[(2, 2)]["rms_e"]
+    assert "Beyond the paper" in result["markdown"] and "| PID+FF " in result["markdown"]
+    rows = summary_rows(out / "baselines.csv")
+    assert [(r["case"], r["label"]) for r in rows] == [
+        (str(c), S.ALL_MODES[m]) for c in (1, 2) for m in range(6)]
