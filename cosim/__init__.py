@@ -15,7 +15,7 @@ __version__ = "0.2.0"
 # The public names, imported on first use (PEP 562), so that `python -m cosim --fmus DIR` can
 # name the FMU folder before cosim.loop resolves the FMU paths.
 _EXPORTS = {
-    "Slave": "slave",
+    "Slave": "fmu", "instantiate": "fmu", "Archive": "fmu",
     "closed_loop": "loop", "ChangeRefused": "loop", "CASE2_FACTORS": "loop", "case_parameters": "loop",
     "rms": "metrics", "peak": "metrics", "last_period": "metrics", "peak_du": "metrics",
     "peak_du_after": "metrics", "tracking_error": "metrics", "run_metrics": "metrics",

@@ -13,7 +13,7 @@ import numpy as np
 
 from .loop import CASE2_FACTORS, PLANT_FMU
 from .metrics import peak_du_after, recovery_time, rms, window
-from .slave import start_values
+from .fmu import start_values
 
 STEP_TIME = 20.0
 MASTER = "gauss-seidel"

@@ -10,7 +10,7 @@ import numpy as np
 
 from fmpy.fmi1 import FMICallException
 
-from .slave import Slave, start_values
+from .fmu import Slave, start_values
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -111,8 +111,8 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
             traces[k, 1 + len(plant_outputs):] = c
             if k < n:
                 h = float(steps[k])
-                ctrl.fmu.fmi2DoStep(ctrl.fmu.component, t, h, 1)
-                plant.fmu.fmi2DoStep(plant.fmu.component, t, h, 1)
+                ctrl.fmi2DoStep(ctrl.component, t, h, 1)
+                plant.fmi2DoStep(plant.component, t, h, 1)
         result = {"time": traces[:, 0]}
         for i, name in enumerate(plant_outputs):
             result[f"plant.{name}"] = traces[:, 1 + i]
@@ -160,7 +160,7 @@ def _apply_changes(changes: dict, slaves: dict, t: float) -> list:
     applied = []
     for prefix, values in changes.items():
         slave = slaves[prefix]
-        for var_type, setter in (("Real", slave.fmu.setReal), ("Integer", slave.fmu.setInteger)):
+        for var_type, setter in (("Real", slave.setReal), ("Integer", slave.setInteger)):
             names = [n for n in values if (slave.variables[n].type == "Integer") == (var_type == "Integer")]
             if not names:
                 continue
