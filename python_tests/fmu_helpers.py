@@ -1,23 +1,23 @@
-"""Low-level helpers around fmpy's FMU2Slave for the LuGreBallScrew and FrictionController tests.
+"""Test-only paths, constants and drivers for the LuGreBallScrew and FrictionController tests.
+The FMU wrapper itself (instances with their own log, set/get by name, raw status-returning
+calls, FMI 2.0 and 3.0) is cosim.fmu, the one the package uses.
 
-- `LogCapture`: collects the FMU's log messages (formatted by fmpy's native logger proxy,
-  so a message is exactly what a C master's printf-style logger would print).
-- `new_slave` / `Slave`: an instantiated FMU2Slave with its own capture.
-- `raw(...)`: call an fmi2 function and get its status code, without fmpy raising.
+- `FMU`: one packaged FMU (a cosim.fmu.Archive) with its committed description and specifics.
+- `new_slave` / `initialized_slave`: cosim.fmu instances on an extracted FMI 2.0 archive.
 - `run_steps(...)`: drive the plant step by step with held inputs.
 - `run_inputs(...)`: drive any FMU with per-step input traces (set, read, step).
+- `fmu3(name)`, `closed_loop_fmi3(...)`: the FMI 3.0 archives in dist/fmi3/ and the
+  Gauss-Seidel loop of cosim/loop.py over them.
 - `FMU_NAMES`, `SPECIFIC`: the two packaged FMUs and what the FMU-generic tests need per FMU.
 """
 import math
 import pathlib
 import zipfile
-from ctypes import byref, c_double, c_int, c_uint
 
 import numpy as np
-from fmpy import calloc, free
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy.logging import addLoggerProxy
+
+from cosim.fmu import (DISCARD, ERROR, FATAL, OK, STATUS_NAMES, WARNING, Archive,  # noqa: F401
+                       instantiate, unpack)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_PATH = ROOT / "dist" / "LuGreBallScrew.fmu"
@@ -36,13 +36,14 @@ def committed_xml(name):
     return ROOT / "modelDescription" / f"{name}.xml"
 
 
-class FMU:
-    """One packaged FMU as the tests see it: path, parsed description, extracted directory."""
+class FMU(Archive):
+    """One packaged FMU as the tests see it: a cosim.fmu.Archive (path, parsed description,
+    extracted directory, `instantiate`) with its committed description and test specifics."""
 
     def __init__(self, name, path, md, unzipdir):
-        self.name, self.path, self.md, self.unzipdir = name, path, md, unzipdir
+        super().__init__(md, unzipdir, path)
+        self.name = name
         self.committed_xml = committed_xml(name)
-        self.vars = {v.name: v for v in md.modelVariables}
         self.spec = SPECIFIC[name]
 
     def __repr__(self):
@@ -66,8 +67,6 @@ SPECIFIC = {
     },
 }
 
-OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
-STATUS_NAMES = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
 
 def fmu_xml_bytes(fmu_path=FMU_PATH):
@@ -75,127 +74,23 @@ def fmu_xml_bytes(fmu_path=FMU_PATH):
         return z.read("modelDescription.xml")
 
 
-# ---------------------------------------------------------------- logging
-_captures = {}  # componentEnvironment id -> LogCapture
-_next_id = [1]
+# ---------------------------------------------------------------- instances (cosim.fmu)
+def new_slave(unzipdir, md, name="plant", guid=None, logging_on=False, log=None):
+    """cosim.fmu.instantiate on an extracted FMU: an instantiated FMU2Slave with its own
+    `slave.log` (a cosim.fmu.Log, or `log`)."""
+    return instantiate(Archive(md, unzipdir), name, guid=guid, logging=logging_on, log=log)
 
 
-def _dispatch(env, instance_name, status, category, message):
-    capture = _captures.get(env)
-    if capture is not None:
-        capture.records.append((instance_name, status, category, message))
-
-
-_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)  # kept alive for the whole process
-_ALLOC = fmi2CallbackAllocateMemoryTYPE(calloc)
-_FREE = fmi2CallbackFreeMemoryTYPE(free)
-
-
-class LogCapture:
-    """One fmi2CallbackFunctions struct per instance; messages dispatched by componentEnvironment."""
-
-    def __init__(self):
-        self.id = _next_id[0]
-        _next_id[0] += 1
-        _captures[self.id] = self
-        self.records = []  # (instanceName bytes, status, category bytes, message bytes)
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = _LOGGER
-        self.callbacks.allocateMemory = _ALLOC
-        self.callbacks.freeMemory = _FREE
-        self.callbacks.componentEnvironment = self.id
-        # fmpy's native proxy formats the variadic message before calling the Python logger;
-        # it replaces callbacks.logger, so it must be applied to a fresh struct each time.
-        addLoggerProxy(byref(self.callbacks))
-
-    def messages(self, min_status=OK):
-        return [m.decode("utf-8", "replace") for _, s, _, m in self.records if s >= min_status]
-
-    def errors(self):
-        return self.messages(ERROR)
-
-    def clear(self):
-        self.records.clear()
-
-    def dump(self):
-        return "\n".join(f"[{STATUS_NAMES[s]}] {c.decode()}: {m.decode('utf-8', 'replace')}"
-                         for _, s, c, m in self.records)
-
-
-# ---------------------------------------------------------------- instances
-def new_slave(unzipdir, md, name="plant", guid=None, logging_on=False, capture=None):
-    """An instantiated FMU2Slave; `slave.log` is its LogCapture."""
-    capture = capture or LogCapture()
-    slave = FMU2Slave(guid=md.guid if guid is None else guid, unzipDirectory=unzipdir,
-                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    slave.log = capture
-    slave.instantiate(loggingOn=logging_on, callbacks=capture.callbacks)
+def initialized_slave(unzipdir, md, params=None, name="plant", start_time=0.0):
+    """new_slave with `params` set before setupExperiment, then initialized."""
+    slave = new_slave(unzipdir, md, name=name)
+    slave.set_values(params or {})
+    slave.initialize(start_time=start_time)
     return slave
-
-
-def raw(slave, function, *args):
-    """Status code of fmi2<function>(component, *args), without fmpy raising on errors."""
-    return slave._functions[function](slave.component, *args)
-
-
-def raw_set_real(slave, vrs, values):
-    n = len(vrs)
-    return raw(slave, "fmi2SetReal", (c_uint * n)(*vrs), n, (c_double * n)(*values))
-
-
-def raw_get_real(slave, vrs):
-    n = len(vrs)
-    out = (c_double * n)()
-    status = raw(slave, "fmi2GetReal", (c_uint * n)(*vrs), n, out)
-    return status, list(out)
-
-
-def raw_set_integer(slave, vrs, values):
-    n = len(vrs)
-    return raw(slave, "fmi2SetInteger", (c_uint * n)(*vrs), n, (c_int * n)(*values))
-
-
-def raw_get_integer(slave, vrs):
-    n = len(vrs)
-    out = (c_int * n)()
-    status = raw(slave, "fmi2GetInteger", (c_uint * n)(*vrs), n, out)
-    return status, list(out)
-
-
-def raw_do_step(slave, t, h):
-    return raw(slave, "fmi2DoStep", c_double(t), c_double(h), 1)
 
 
 def variables(md):
     return {v.name: v for v in md.modelVariables}
-
-
-def set_params(slave, md, params):
-    """Set parameters by name (Integer or Real, as declared)."""
-    vs = variables(md)
-    for name, value in params.items():
-        v = vs[name]
-        if v.type == "Integer":
-            slave.setInteger([v.valueReference], [int(value)])
-        else:
-            slave.setReal([v.valueReference], [float(value)])
-
-
-def initialized_slave(unzipdir, md, params=None, name="plant", start_time=0.0):
-    slave = new_slave(unzipdir, md, name=name)
-    set_params(slave, md, params or {})
-    slave.setupExperiment(startTime=start_time)
-    slave.enterInitializationMode()
-    slave.exitInitializationMode()
-    return slave
-
-
-def close(slave):
-    try:
-        slave.terminate()
-    except Exception:
-        pass
-    slave.freeInstance()
 
 
 OUTPUTS = ("q", "qdot", "z", "T_f", "q_meas")
@@ -250,3 +145,53 @@ def isclose_text(value):
     if isinstance(value, float) and math.isinf(value):
         return ["-inf", "-infinity"] if value < 0 else ["inf", "infinity"]
     return sorted({str(value), repr(value), f"{value:g}", f"{value:e}", f"{float(value):.1f}"})
+
+
+# ---------------------------------------------------------------- FMI 3.0 (dist/fmi3/)
+def fmu3_path(name):
+    return ROOT / "dist" / "fmi3" / f"{name}.fmu"
+
+
+def committed_xml3(name):
+    return ROOT / "modelDescription" / "fmi3" / f"{name}.xml"
+
+
+def fmu3(name):
+    """dist/fmi3/<name>.fmu as a cosim.fmu.Archive, extracted once per process."""
+    return unpack(fmu3_path(name))
+
+
+def closed_loop_fmi3(stop=40.0, step=0.004, mode=2, controller_values=None):
+    """cosim.closed_loop(scheme="gauss-seidel") over FMI 3.0: at t_k read the plant's outputs,
+    set q, qdot on the controller, read its outputs, set u on the plant, step both.
+    Returns the same keys ("time", "plant.q", ..., "ctrl.u", ...)."""
+    plant = fmu3("LuGreBallScrew").instantiate("plant")
+    ctrl = fmu3("FrictionController").instantiate("controller")
+    try:
+        plant.initialize(stop_time=stop)
+        ctrl.initialize({"mode": mode, **(controller_values or {})}, stop_time=stop)
+        n = int(np.floor(stop / step + 1e-9))
+        vr_plant = [plant.vr(x) for x in OUTPUTS]
+        vr_ctrl = [ctrl.vr(x) for x in CTRL_OUTPUTS]
+        vr_ctrl_in, vr_u = [ctrl.vr("q"), ctrl.vr("qdot")], [plant.vr("u")]
+        iq, iqd, iu = OUTPUTS.index("q"), OUTPUTS.index("qdot"), CTRL_OUTPUTS.index("u")
+        traces = np.empty((n + 1, 1 + len(OUTPUTS) + len(CTRL_OUTPUTS)))
+        for k in range(n + 1):
+            t = k * step
+            y = plant.getFloat64(vr_plant)
+            ctrl.setFloat64(vr_ctrl_in, [y[iq], y[iqd]])
+            c = ctrl.getFloat64(vr_ctrl)
+            plant.setFloat64(vr_u, [c[iu]])
+            traces[k] = [t, *y, *c]
+            if k < n:
+                ctrl.doStep(t, step)
+                plant.doStep(t, step)
+        result = {"time": traces[:, 0]}
+        for i, name in enumerate(OUTPUTS):
+            result[f"plant.{name}"] = traces[:, 1 + i]
+        for i, name in enumerate(CTRL_OUTPUTS):
+            result[f"ctrl.{name}"] = traces[:, 1 + len(OUTPUTS) + i]
+        return result
+    finally:
+        plant.freeInstance()
+        ctrl.freeInstance()

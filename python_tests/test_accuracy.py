@@ -28,7 +28,7 @@ def run_fmu(unzipdir, md, params, u, h):
     try:
         return H.run_steps(slave, md, u, h, outputs=STATES)
     finally:
-        H.close(slave)
+        slave.close()
 
 
 def compare(label, fmu, ref):

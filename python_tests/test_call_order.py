@@ -114,9 +114,9 @@ def test_controller_alone_quarter_step_is_bit_identical_at_the_samples(ctrl, del
                         y = s.getReal(vout)
                     if i % sub == 0:
                         rows.append(y)
-                    assert H.raw_do_step(s, t, h) in (H.OK, H.WARNING)
+                    assert s.raw_do_step(t, h) in (H.OK, H.WARNING)
             finally:
-                H.close(s)
+                s.close()
             outs[sub, order] = np.array(rows)
     if delay == 1:
         ref = outs[1, "gauss-seidel"]
@@ -164,11 +164,11 @@ def test_do_step_status_of_jacobi_pattern_steps(ctrl, delay):
                 s.setReal(vin, x)
                 s.getReal(vu)
                 s.setReal(vin, list(x))
-            statuses.append(H.raw_do_step(s, t, SP))
+            statuses.append(s.raw_do_step(t, SP))
             t = (k + 1) * SP
         warnings = [m for m in s.log.messages(H.WARNING)]
     finally:
-        H.close(s)
+        s.close()
     if delay == 0:
         assert [k for k, st in enumerate(statuses) if st == H.WARNING] == list(range(0, 40, 4)), statuses
         assert all(st == H.OK for k, st in enumerate(statuses) if k % 4), statuses
@@ -191,10 +191,10 @@ def test_no_diagnostic_without_a_read_or_between_samples(ctrl):
             if i % 4 != 0:
                 s.getReal(vu)  # between samples: the held command
             s.setReal(vin, [0.002 * i, 0.02])
-            statuses.append(H.raw_do_step(s, t, h))
+            statuses.append(s.raw_do_step(t, h))
         assert statuses == [H.OK] * 80 and s.log.messages(H.WARNING) == [], (statuses, s.log.dump())
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_diagnostic_once_per_instance_and_again_after_reset(ctrl):
@@ -205,16 +205,16 @@ def test_diagnostic_once_per_instance_and_again_after_reset(ctrl):
             for k in range(10):
                 s.getReal(vu)
                 s.setReal(vin, [0.001 * (k + 1), 0.0])
-                assert H.raw_do_step(s, k * SP, SP) == H.WARNING
+                assert s.raw_do_step(k * SP, SP) == H.WARNING
             assert len([m for m in s.log.messages(H.WARNING) if "Jacobi" in m]) == 1, s.log.dump()
             s.log.clear()
             s.reset()
             s.setupExperiment(startTime=0.0)
             s.enterInitializationMode()
-            H.set_params(s, ctrl.md, {"computation_delay": 0})
+            s.set_values({"computation_delay": 0})
             s.exitInitializationMode()
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_delay1_first_command_is_the_law_at_the_initial_inputs(ctrl):
@@ -233,10 +233,10 @@ def test_delay1_first_command_is_the_law_at_the_initial_inputs(ctrl):
             else:
                 s.setReal(vin, [0.01, 0.1])
                 u0 = s.getReal(vu)[0]
-            assert H.raw_do_step(s, 0.0, SP) == H.OK
+            assert s.raw_do_step(0.0, SP) == H.OK
             results.append((before, u0, s.getReal(vu)[0]))
         finally:
-            H.close(s)
+            s.close()
     assert results[0] == results[1]
     before, u0, u1 = results[0]
     assert before == u0 and u1 != u0

@@ -23,20 +23,20 @@ def new(ctrl, params=None, name="ctrl"):
 
 def set_inputs(ctrl, s, **values):
     names = list(values)
-    status = H.raw_set_real(s, vr(ctrl, *names), [float(values[n]) for n in names])
+    status = s.raw_set_real(vr(ctrl, *names), [float(values[n]) for n in names])
     assert status == H.OK, s.log.dump()
 
 
 def outputs(ctrl, s, names=H.CTRL_OUTPUTS):
     """Outputs by name; asserts the call succeeded and every value is finite."""
-    status, values = H.raw_get_real(s, vr(ctrl, *names))
+    status, values = s.raw_get_real(vr(ctrl, *names))
     assert status == H.OK, s.log.dump()
     assert all(math.isfinite(x) for x in values), dict(zip(names, values))
     return dict(zip(names, values))
 
 
 def step(s, t, h, expected=H.OK):
-    status = H.raw_do_step(s, t, h)
+    status = s.raw_do_step(t, h)
     assert status == expected, f"doStep({t}, {h}): status {status}: {s.log.dump()}"
 
 
@@ -74,8 +74,8 @@ BAD += [(p, v) for p in REAL_PARAMS for v in (NAN, INF, -INF)]
 
 def _set(s, v, value):
     if v.type == "Integer":
-        return H.raw_set_integer(s, [v.valueReference], [value])
-    return H.raw_set_real(s, [v.valueReference], [value])
+        return s.raw_set_integer([v.valueReference], [value])
+    return s.raw_set_real([v.valueReference], [value])
 
 
 @pytest.mark.parametrize("name,value", BAD, ids=[f"{n}={v}" for n, v in BAD])
@@ -92,25 +92,25 @@ def test_bad_parameter_is_refused_with_message_then_recovers(ctrl, name, value):
         s.enterInitializationMode()
         if status_set == H.OK:
             where = "fmi2ExitInitializationMode"
-            status_exit = H.raw(s, "fmi2ExitInitializationMode")
+            status_exit = s.raw("fmi2ExitInitializationMode")
             assert status_exit == H.ERROR, f"exitInitializationMode with {name} = {value}: status {status_exit}"
             # a second attempt without fixing it fails again
-            assert H.raw(s, "fmi2ExitInitializationMode") == H.ERROR
+            assert s.raw("fmi2ExitInitializationMode") == H.ERROR
         else:
             where = "fmi2Set" + v.type
             assert status_set == H.ERROR, f"set {name} = {value}: status {status_set}"
-            read = (H.raw_get_integer if v.type == "Integer" else H.raw_get_real)(s, [v.valueReference])
+            read = (s.raw_get_integer if v.type == "Integer" else s.raw_get_real)([v.valueReference])
             assert read == (H.OK, [start]), read
         errors = s.log.errors()
         assert any(names_parameter(m, name) and names_value(m, value) for m in errors), \
             f"no error naming {name} and {value}: {s.log.dump()}"
         print(f"{name} = {value}: refused at {where}: {errors[0]}")
         assert _set(s, v, start) == H.OK, s.log.dump()
-        assert H.raw(s, "fmi2ExitInitializationMode") == H.OK, s.log.dump()
+        assert s.raw("fmi2ExitInitializationMode") == H.OK, s.log.dump()
         step(s, 0.0, TS)
         outputs(ctrl, s)
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_valid_edge_values_are_accepted(ctrl):
@@ -125,7 +125,7 @@ def test_valid_edge_values_are_accepted(ctrl):
                 step(s, k * TS, TS)
             outputs(ctrl, s)
         finally:
-            H.close(s)
+            s.close()
 
 
 def test_outputs_in_initialization_mode_with_a_bad_parameter_are_an_error(ctrl):
@@ -133,13 +133,13 @@ def test_outputs_in_initialization_mode_with_a_bad_parameter_are_an_error(ctrl):
     one, getReal of an output is an error (nothing served), a parameter stays readable."""
     s = H.new_slave(ctrl.unzipdir, ctrl.md, name="ctrl")
     try:
-        H.set_params(s, ctrl.md, {"u_max": 0.0})
+        s.set_values({"u_max": 0.0})
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
-        status, _ = H.raw_get_real(s, vr(ctrl, "u"))
+        status, _ = s.raw_get_real(vr(ctrl, "u"))
         assert status == H.ERROR
         assert any(names_parameter(m, "u_max") for m in s.log.errors()), s.log.dump()
-        assert H.raw_get_real(s, vr(ctrl, "u_max")) == (H.OK, [0.0])
+        assert s.raw_get_real(vr(ctrl, "u_max")) == (H.OK, [0.0])
     finally:
         s.freeInstance()
 
@@ -189,8 +189,8 @@ def test_feedthrough_at_a_sample_instant_before_any_step(ctrl):
             set_inputs(ctrl, inst, q=1.2e-3)
         assert outputs(ctrl, s) == outputs(ctrl, ref)
     finally:
-        H.close(s)
-        H.close(ref)
+        s.close()
+        ref.close()
 
 
 @pytest.mark.parametrize("mode", [0, 1, 2])
@@ -223,7 +223,7 @@ def test_law_at_every_sample_instant(ctrl, mode):
         unsat = sum(abs(r["u"]) < 2.9 for r in rows)
         assert unsat >= 100, unsat  # at least 100 samples where the identity is checked exactly
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_between_samples_u_is_held_and_next_sample_uses_new_inputs(ctrl):
@@ -272,8 +272,8 @@ def test_between_samples_u_is_held_and_next_sample_uses_new_inputs(ctrl):
                 assert outputs(ctrl, fine) == o1
         assert outputs(ctrl, fine) == outputs(ctrl, coarse)
     finally:
-        H.close(fine)
-        H.close(coarse)
+        fine.close()
+        coarse.close()
 
 
 def test_quarter_step_run_equals_sample_period_run(ctrl):
@@ -295,8 +295,8 @@ def test_quarter_step_run_equals_sample_period_run(ctrl):
             for j in (1, 2, 3):
                 assert np.array_equal(f[:, j], f[:, 0]), name
     finally:
-        H.close(coarse)
-        H.close(fine)
+        coarse.close()
+        fine.close()
 
 
 # ---------------------------------------------------------------- reference
@@ -314,7 +314,7 @@ def test_external_reference(ctrl):
             assert o["e"] == q_ref - q, (t, o)
             step(s, t, TS)
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_paper_reference_ignores_external_inputs(ctrl):
@@ -329,7 +329,7 @@ def test_paper_reference_ignores_external_inputs(ctrl):
             assert o["e"] == o["q_d"]
             step(s, t, TS)
     finally:
-        H.close(s)
+        s.close()
 
 
 # ---------------------------------------------------------------- contributions per mode
@@ -347,7 +347,7 @@ def _run_small_error(ctrl, mode, n=500):
             step(s, t, TS)
         rows.append(outputs(ctrl, s))
     finally:
-        H.close(s)
+        s.close()
     return {n: np.array([r[n] for r in rows]) for n in H.CTRL_OUTPUTS}
 
 
@@ -404,7 +404,7 @@ def test_saturation(ctrl, mode, u_max):
         assert np.max(np.abs(us)) == u_max
         assert np.count_nonzero(np.abs(us) == u_max) > 900
     finally:
-        H.close(s)
+        s.close()
 
 
 # ---------------------------------------------------------------- non-finite states
@@ -435,7 +435,7 @@ def test_overflowing_inputs_give_an_error_never_a_silent_nan(ctrl, mode, q, qdot
         t = 5 * TS
         s.log.clear()
         set_inputs(ctrl, s, q=q, qdot=qdot)  # finite values are accepted
-        status_get, values = H.raw_get_real(s, vr(ctrl, *H.CTRL_OUTPUTS))
+        status_get, values = s.raw_get_real(vr(ctrl, *H.CTRL_OUTPUTS))
         if status_get == H.OK:
             assert all(math.isfinite(x) for x in values), values
         else:
@@ -444,7 +444,7 @@ def test_overflowing_inputs_give_an_error_never_a_silent_nan(ctrl, mode, q, qdot
             # names the output that would not be finite
             assert any(re.search(r"output (%s)\b" % "|".join(H.CTRL_OUTPUTS), m) for m in get_errors), get_errors
         s.log.clear()
-        status_step = H.raw_do_step(s, t, TS)
+        status_step = s.raw_do_step(t, TS)
         assert status_step == H.ERROR, f"doStep with q = {q}, qdot = {qdot}: status {status_step}: {s.log.dump()}"
         step_errors = _check_error_messages(s)
         assert any("fmi2DoStep" in m and re.search(r"observer state w|state \w+ became non-finite", m)
@@ -452,13 +452,13 @@ def test_overflowing_inputs_give_an_error_never_a_silent_nan(ctrl, mode, q, qdot
         print(f"mode {mode}, q = {q}, qdot = {qdot}: getReal -> {H.STATUS_NAMES[status_get]}, "
               f"doStep -> {H.STATUS_NAMES[status_step]}: {step_errors[0][:160]}")
         # after the failure: outputs are an error or finite, never a silent NaN/inf
-        status, values = H.raw_get_real(s, vr(ctrl, *H.CTRL_OUTPUTS))
+        status, values = s.raw_get_real(vr(ctrl, *H.CTRL_OUTPUTS))
         assert status == H.ERROR or all(math.isfinite(x) for x in values), (status, values)
         # the instance is in the Error state: no further stepping
-        assert H.raw_do_step(s, t, TS) == H.ERROR
+        assert s.raw_do_step(t, TS) == H.ERROR
         # fmi2Reset gives a fresh instance
-        assert H.raw(s, "fmi2Reset") == H.OK, s.log.dump()
-        H.set_params(s, ctrl.md, {"mode": mode})
+        assert s.raw("fmi2Reset") == H.OK, s.log.dump()
+        s.set_values({"mode": mode})
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
         s.exitInitializationMode()
@@ -495,13 +495,13 @@ def test_outputs_are_never_silently_non_finite(ctrl, case):
     try:
         for k in range(200):
             set_inputs(ctrl, s, **inputs(k))
-            status, values = H.raw_get_real(s, vr(ctrl, *H.CTRL_OUTPUTS))
+            status, values = s.raw_get_real(vr(ctrl, *H.CTRL_OUTPUTS))
             if status == H.OK:
                 assert all(math.isfinite(x) for x in values), (k, dict(zip(H.CTRL_OUTPUTS, values)))
             else:
                 assert status == H.ERROR, status
                 failures.append(("getReal", k))
-            status = H.raw_do_step(s, k * period, period)
+            status = s.raw_do_step(k * period, period)
             if status != H.OK:
                 assert status == H.ERROR, status
                 failures.append(("doStep", k))
@@ -528,7 +528,7 @@ def test_step_longer_than_sample_period_warns_once(ctrl, ratio):
         statuses = []
         for k in range(10):
             set_inputs(ctrl, s, q=1e-4 * k, qdot=0.0)
-            statuses.append(H.raw_do_step(s, k * h, h))
+            statuses.append(s.raw_do_step(k * h, h))
             outputs(ctrl, s)
         assert statuses == [H.WARNING] * 10, statuses
         warnings = [m.decode() for _, st, _, m in s.log.records if st == H.WARNING]
@@ -538,7 +538,7 @@ def test_step_longer_than_sample_period_warns_once(ctrl, ratio):
         assert all("computation_delay = 1" in m for m in warnings if m not in slow) and len(warnings) <= 2, warnings
         assert not s.log.errors()
     finally:
-        H.close(s)
+        s.close()
 
 
 @pytest.mark.parametrize("ratio", [1.0, 0.5, 0.25, 0.1])
@@ -552,14 +552,14 @@ def test_step_not_longer_than_sample_period_does_not_warn(ctrl, ratio):
             step(s, k * h, h)
         assert not [r for r in s.log.records if r[1] >= H.WARNING], s.log.dump()
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_warning_is_logged_again_after_reset(ctrl):
     s = new(ctrl)
     try:
         step(s, 0.0, 2 * TS, expected=H.WARNING)
-        assert H.raw(s, "fmi2Reset") == H.OK
+        assert s.raw("fmi2Reset") == H.OK
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
         s.exitInitializationMode()
@@ -568,7 +568,7 @@ def test_warning_is_logged_again_after_reset(ctrl):
         warnings = [m for _, st, _, m in s.log.records if st == H.WARNING]
         assert len(warnings) == 2, s.log.dump()
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_slow_master_runs_every_due_sample(ctrl):
@@ -586,5 +586,5 @@ def test_slow_master_runs_every_due_sample(ctrl):
                 step(fast, (3 * j + i) * TS, TS)
         assert outputs(ctrl, slow) == outputs(ctrl, fast)
     finally:
-        H.close(slow)
-        H.close(fast)
+        slow.close()
+        fast.close()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import fmu_helpers as H
+from cosim import fmu as F
 
 NAN, INF = float("nan"), float("inf")
 REAL_PARAMS = ["J", "sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent",
@@ -30,8 +31,8 @@ def names_parameter(message, name):
 
 def _set(slave, v, value):
     if v.type == "Integer":
-        return H.raw_set_integer(slave, [v.valueReference], [value])
-    return H.raw_set_real(slave, [v.valueReference], [value])
+        return slave.raw_set_integer([v.valueReference], [value])
+    return slave.raw_set_real([v.valueReference], [value])
 
 
 @pytest.mark.parametrize("name,value", BAD_VALUES, ids=[f"{n}={v}" for n, v in BAD_VALUES])
@@ -47,14 +48,14 @@ def test_bad_parameter_is_refused_with_message_then_recovers(unzipdir, md, name,
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
         if status_set == H.OK:
-            status_exit = H.raw(s, "fmi2ExitInitializationMode")
+            status_exit = s.raw("fmi2ExitInitializationMode")
             where = "fmi2ExitInitializationMode"
             assert status_exit == H.ERROR, f"exitInitializationMode with {name} = {value}: status {status_exit}"
         else:
             where = "fmi2Set" + v.type
             assert status_set == H.ERROR, f"set {name} = {value}: status {status_set}"
             # refused: the old (start) value is kept
-            read = (H.raw_get_integer if v.type == "Integer" else H.raw_get_real)(s, [v.valueReference])
+            read = (s.raw_get_integer if v.type == "Integer" else s.raw_get_real)([v.valueReference])
             assert read == (H.OK, [int(v.start) if v.type == "Integer" else float(v.start)]), read
         errors = s.log.errors()
         assert any(names_parameter(m, name) and names_value(m, value) for m in errors), \
@@ -63,10 +64,10 @@ def test_bad_parameter_is_refused_with_message_then_recovers(unzipdir, md, name,
         # a valid value, then exitInitializationMode (again) succeeds and the plant steps
         start = int(v.start) if v.type == "Integer" else float(v.start)
         assert _set(s, v, start) == H.OK, s.log.dump()
-        assert H.raw(s, "fmi2ExitInitializationMode") == H.OK, s.log.dump()
-        assert H.raw_do_step(s, 0.0, 0.004) == H.OK, s.log.dump()
+        assert s.raw("fmi2ExitInitializationMode") == H.OK, s.log.dump()
+        assert s.raw_do_step(0.0, 0.004) == H.OK, s.log.dump()
     finally:
-        H.close(s)
+        s.close()
 
 
 @pytest.mark.parametrize("name", ["u", "T_load"])
@@ -85,13 +86,13 @@ def test_non_finite_input_is_an_error_and_state_stays_finite(unzipdir, md, name,
         before = s.getReal(vr_q)
         assert before[0] > 0
         s.log.clear()
-        status_set = H.raw_set_real(s, [vs[name].valueReference], [value])
-        status_step = H.raw_do_step(s, t, h) if status_set == H.OK else None
+        status_set = s.raw_set_real([vs[name].valueReference], [value])
+        status_step = s.raw_do_step(t, h) if status_set == H.OK else None
         first_bad = status_set if status_set != H.OK else status_step
         print(f"{name} = {value}: fmi2SetReal -> {status_set}, fmi2DoStep -> {status_step}; {s.log.errors()}")
         assert first_bad == H.ERROR, f"set -> {status_set}, doStep -> {status_step}"
         assert any(names_parameter(m, name) for m in s.log.errors()), s.log.dump()
-        status, after = H.raw_get_real(s, vr_q)
+        status, after = s.raw_get_real(vr_q)
         assert status == H.OK and all(math.isfinite(x) for x in after), (status, after)
         assert after == before, "the state changed on a failed call"
     finally:
@@ -100,7 +101,7 @@ def test_non_finite_input_is_an_error_and_state_stays_finite(unzipdir, md, name,
 
 # ---------------------------------------------------------------- calls in the wrong state (both FMUs)
 def _setup(s, t=0.0):
-    return H.raw(s, "fmi2SetupExperiment", 0, c_double(0.0), c_double(t), 0, c_double(0.0))
+    return s.raw("fmi2SetupExperiment", 0, c_double(0.0), c_double(t), 0, c_double(0.0))
 
 
 def _init(s):
@@ -132,33 +133,33 @@ def _with_stop_time(s):
 
 def _set_real_param(fmu):
     vr = fmu.vars[fmu.spec["real_param"]].valueReference
-    return lambda s: H.raw_set_real(s, [vr], [0.3])
+    return lambda s: s.raw_set_real([vr], [0.3])
 
 
 def _set_int_param(fmu):
     vr = fmu.vars[fmu.spec["int_param"]].valueReference
-    return lambda s: H.raw_set_integer(s, [vr], [1])
+    return lambda s: s.raw_set_integer([vr], [1])
 
 
 WRONG_STATE = {
-    "doStep before init": (lambda s: None, lambda s: H.raw_do_step(s, 0.0, 0.004)),
-    "doStep in initialization mode": (_in_init, lambda s: H.raw_do_step(s, 0.0, 0.004)),
-    "exitInitializationMode twice": (_init, lambda s: H.raw(s, "fmi2ExitInitializationMode")),
-    "exitInitializationMode before enter": (lambda s: _setup(s), lambda s: H.raw(s, "fmi2ExitInitializationMode")),
-    "enterInitializationMode twice": (_in_init, lambda s: H.raw(s, "fmi2EnterInitializationMode")),
+    "doStep before init": (lambda s: None, lambda s: s.raw_do_step(0.0, 0.004)),
+    "doStep in initialization mode": (_in_init, lambda s: s.raw_do_step(0.0, 0.004)),
+    "exitInitializationMode twice": (_init, lambda s: s.raw("fmi2ExitInitializationMode")),
+    "exitInitializationMode before enter": (lambda s: _setup(s), lambda s: s.raw("fmi2ExitInitializationMode")),
+    "enterInitializationMode twice": (_in_init, lambda s: s.raw("fmi2EnterInitializationMode")),
     "setupExperiment in initialization mode": (_in_init, _setup),
     "setupExperiment after init": (_init, _setup),
     "set fixed Real parameter after init": (_init, _set_real_param),
     "set fixed Integer parameter after init": (_init, _set_int_param),
-    "doStep h = 0": (_init, lambda s: H.raw_do_step(s, 0.0, 0.0)),
-    "doStep h < 0": (_init, lambda s: H.raw_do_step(s, 0.0, -0.004)),
-    "doStep h = nan": (_init, lambda s: H.raw_do_step(s, 0.0, NAN)),
-    "doStep h = inf": (_init, lambda s: H.raw_do_step(s, 0.0, INF)),
-    "doStep at a past time": (_stepped, lambda s: H.raw_do_step(s, 0.0, 0.004)),
-    "doStep at a future time": (_stepped, lambda s: H.raw_do_step(s, 0.008, 0.004)),
-    "doStep at t = nan": (_init, lambda s: H.raw_do_step(s, NAN, 0.004)),
-    "doStep beyond stopTime": (_with_stop_time, lambda s: H.raw_do_step(s, 0.0, 0.012)),
-    "doStep after terminate": (_terminated, lambda s: H.raw_do_step(s, 0.004, 0.004)),
+    "doStep h = 0": (_init, lambda s: s.raw_do_step(0.0, 0.0)),
+    "doStep h < 0": (_init, lambda s: s.raw_do_step(0.0, -0.004)),
+    "doStep h = nan": (_init, lambda s: s.raw_do_step(0.0, NAN)),
+    "doStep h = inf": (_init, lambda s: s.raw_do_step(0.0, INF)),
+    "doStep at a past time": (_stepped, lambda s: s.raw_do_step(0.0, 0.004)),
+    "doStep at a future time": (_stepped, lambda s: s.raw_do_step(0.008, 0.004)),
+    "doStep at t = nan": (_init, lambda s: s.raw_do_step(NAN, 0.004)),
+    "doStep beyond stopTime": (_with_stop_time, lambda s: s.raw_do_step(0.0, 0.012)),
+    "doStep after terminate": (_terminated, lambda s: s.raw_do_step(0.004, 0.004)),
 }
 # calls built from the FMU's own variables (value references differ between the FMUs)
 NEEDS_FMU = {"set fixed Real parameter after init", "set fixed Integer parameter after init"}
@@ -185,7 +186,7 @@ def test_wrong_state_call_names_the_function(fmu):
     """The message of a refused call names the fmi2 function and the instance's state."""
     s = H.new_slave(fmu.unzipdir, fmu.md, name=fmu.name)
     try:
-        assert H.raw_do_step(s, 0.0, 0.004) == H.ERROR
+        assert s.raw_do_step(0.0, 0.004) == H.ERROR
         assert any("fmi2DoStep" in m for m in s.log.errors()), s.log.dump()
     finally:
         s.freeInstance()
@@ -196,10 +197,10 @@ def test_fixed_parameters_keep_their_value_after_a_refused_set(fmu):
     real, integer = vs[fmu.spec["real_param"]], vs[fmu.spec["int_param"]]
     s = H.initialized_slave(fmu.unzipdir, fmu.md, name=fmu.name)
     try:
-        assert H.raw_set_real(s, [real.valueReference], [0.3]) == H.ERROR
-        assert H.raw_set_integer(s, [integer.valueReference], [1]) == H.ERROR
-        assert H.raw_get_real(s, [real.valueReference]) == (H.OK, [float(real.start)])
-        assert H.raw_get_integer(s, [integer.valueReference]) == (H.OK, [int(integer.start)])
+        assert s.raw_set_real([real.valueReference], [0.3]) == H.ERROR
+        assert s.raw_set_integer([integer.valueReference], [1]) == H.ERROR
+        assert s.raw_get_real([real.valueReference]) == (H.OK, [float(real.start)])
+        assert s.raw_get_integer([integer.valueReference]) == (H.OK, [int(integer.start)])
     finally:
         s.freeInstance()
 
@@ -208,12 +209,12 @@ def test_communication_point_rounding_is_accepted(unzipdir, md):
     """A master that computes t = 0.1 + 0.2 differently (0.3 vs 0.30000000000000004) is not wrong."""
     s = H.initialized_slave(unzipdir, md)
     try:
-        assert H.raw_do_step(s, 0.0, 0.1) == H.OK
-        assert H.raw_do_step(s, 0.1, 0.2) == H.OK
+        assert s.raw_do_step(0.0, 0.1) == H.OK
+        assert s.raw_do_step(0.1, 0.2) == H.OK
         assert 0.1 + 0.2 != 0.3
-        assert H.raw_do_step(s, 0.3, 0.1) == H.OK, s.log.dump()
+        assert s.raw_do_step(0.3, 0.1) == H.OK, s.log.dump()
     finally:
-        H.close(s)
+        s.close()
 
 
 # ---------------------------------------------------------------- '%' in logged text
@@ -223,10 +224,10 @@ TRICKY = "%s%s%n%d%%"
 def test_percent_in_instance_name_is_logged_verbatim(fmu):
     s = H.new_slave(fmu.unzipdir, fmu.md, name=TRICKY, logging_on=True)
     try:
-        H.set_params(s, fmu.md, {"J": 0.0})
+        s.set_values({"J": 0.0})
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
-        assert H.raw(s, "fmi2ExitInitializationMode") == H.ERROR
+        assert s.raw("fmi2ExitInitializationMode") == H.ERROR
         assert s.log.records and all(r[0] == TRICKY.encode() for r in s.log.records)
         assert any(names_parameter(m, "J") for m in s.log.errors()), s.log.dump()
     finally:
@@ -234,10 +235,10 @@ def test_percent_in_instance_name_is_logged_verbatim(fmu):
 
 
 def test_percent_in_guid_is_logged_verbatim(fmu):
-    capture = H.LogCapture()
+    capture = F.Log()
     bad_guid = "{" + TRICKY + "}"
     with pytest.raises(Exception, match="Failed to instantiate"):
-        H.new_slave(fmu.unzipdir, fmu.md, guid=bad_guid, capture=capture)
+        H.new_slave(fmu.unzipdir, fmu.md, guid=bad_guid, log=capture)
     assert any(bad_guid in m for m in capture.errors()), capture.dump()
 
 
@@ -246,7 +247,7 @@ def test_percent_in_log_category_is_logged_verbatim(fmu):
     try:
         category = "log" + TRICKY
         categories = (c_char_p * 1)(category.encode())
-        status = H.raw(s, "fmi2SetDebugLogging", 1, 1, categories)
+        status = s.raw("fmi2SetDebugLogging", 1, 1, categories)
         assert status == H.ERROR
         assert any(category in m for m in s.log.errors()), s.log.dump()
         # known categories are accepted

@@ -7,9 +7,10 @@ from ctypes import byref, c_bool, c_double, c_float, c_int, c_size_t, c_uint8, c
 
 import numpy as np
 import pytest
+from fmpy.fmi3 import fmi3LogMessageCallback
 from fmpy.validation import validate_fmu
 
-import fmi3_helpers as H3
+import fmu_helpers as H
 from cosim import closed_loop
 
 # Every function of fmi3Functions.h (FMI 3.0.2): common, Model Exchange, Co-Simulation and
@@ -34,10 +35,10 @@ fmi3DoStep fmi3ActivateModelPartition
 """.split()
 
 
-@pytest.fixture(params=H3.FMU_NAMES)
+@pytest.fixture(params=H.FMU_NAMES)
 def name(request):
-    if not H3.fmu3_path(request.param).is_file():
-        pytest.fail(f"{H3.fmu3_path(request.param)} is missing: cargo run --release --bin package", pytrace=False)
+    if not H.fmu3_path(request.param).is_file():
+        pytest.fail(f"{H.fmu3_path(request.param)} is missing: cargo run --release --bin package", pytrace=False)
     return request.param
 
 
@@ -46,19 +47,19 @@ def test_header_list_is_complete():
 
 
 def test_validate_fmu(name):
-    problems = validate_fmu(str(H3.fmu3_path(name)))
+    problems = validate_fmu(str(H.fmu3_path(name)))
     assert problems == [], "\n".join(problems)
 
 
 def test_committed_xml_equals_packaged(name):
-    with zipfile.ZipFile(H3.fmu3_path(name)) as z:
-        assert z.read("modelDescription.xml") == H3.committed_xml3(name).read_bytes()
+    with zipfile.ZipFile(H.fmu3_path(name)) as z:
+        assert z.read("modelDescription.xml") == H.committed_xml3(name).read_bytes()
         assert f"binaries/x86_64-linux/{name}.so" in z.namelist()
 
 
 def test_description_matches_fmi2(name, fmu_loader):
     """The same variables as the FMI 2.0 description, plus the independent variable time."""
-    md3, _ = H3.unpacked(name)
+    md3 = H.fmu3(name).md
     md2 = fmu_loader(name).md
     assert md3.fmiVersion == "3.0"
     assert md3.guid != md2.guid  # the instantiationToken hashes the FMI 3.0 text
@@ -80,7 +81,7 @@ def test_description_matches_fmi2(name, fmu_loader):
 
 
 def test_every_fmi3_function_is_exported(name):
-    _, directory = H3.unpacked(name)
+    directory = H.fmu3(name).unzipdir
     binary = f"{directory}/binaries/x86_64-linux/{name}.so"
     symbols = set(subprocess.run(["nm", "-D", "--defined-only", binary], capture_output=True, text=True, check=True)
                   .stdout.split())
@@ -89,11 +90,11 @@ def test_every_fmi3_function_is_exported(name):
 
 
 def test_start_values_read_back_equal_the_xml(name):
-    inst = H3.Instance(name)
+    inst = H.fmu3(name).instantiate()
     try:
-        assert inst.fmu.getVersion() == "3.0"
-        inst.fmu.enterInitializationMode(startTime=0.0)
-        for v in inst.md.modelVariables:
+        assert inst.getVersion() == "3.0"
+        inst.enterInitializationMode(startTime=0.0)
+        for v in inst.description.modelVariables:
             if v.start is None:
                 continue
             value = inst.get(v.name)
@@ -101,7 +102,7 @@ def test_start_values_read_back_equal_the_xml(name):
             assert value == expected, f"{v.name}: read {value!r}, start {v.start}"
         assert inst.get("time") == 0.0
     finally:
-        inst.free()
+        inst.freeInstance()
 
 
 @pytest.mark.parametrize("mode", [0, 1, 2])
@@ -109,7 +110,7 @@ def test_start_values_read_back_equal_the_xml(name):
 def test_closed_loop_equals_fmi2_bit_for_bit(mode, delay):
     values = {"computation_delay": delay}
     fmi2 = closed_loop(stop=40.0, step=0.004, mode=mode, controller_values=values)
-    fmi3 = H3.closed_loop_fmi3(stop=40.0, step=0.004, mode=mode, controller_values=values)
+    fmi3 = H.closed_loop_fmi3(stop=40.0, step=0.004, mode=mode, controller_values=values)
     assert np.all(np.isfinite(fmi3["ctrl.u"]))
     for key, trace in fmi3.items():
         assert np.array_equal(trace, fmi2[key]), key
@@ -118,153 +119,153 @@ def test_closed_loop_equals_fmi2_bit_for_bit(mode, delay):
 def test_event_mode_and_step_mode():
     """eventModeUsed = true: Event Mode after initialisation, fmi3UpdateDiscreteStates announces
     nothing, fmi3EnterStepMode; with eventModeUsed = false fmi3EnterEventMode is refused."""
-    inst = H3.Instance("LuGreBallScrew", event_mode_used=True)
+    inst = H.fmu3("LuGreBallScrew").instantiate(eventModeUsed=True)
     try:
         inst.initialize()
-        assert H3.raw_do_step(inst, 0.0, 0.004)[0] == H3.ERROR  # still in Event Mode
-        assert inst.fmu.updateDiscreteStates() == (False, False, False, False, False, 0.0)
-        inst.fmu.enterStepMode()
-        assert H3.raw_do_step(inst, 0.0, 0.004) == (H3.OK, False, False, False, 0.004)
-        assert inst.raw("fmi3EnterEventMode") == H3.OK
-        inst.fmu.enterStepMode()
+        assert inst.raw_do_step(0.0, 0.004)[0] == H.ERROR  # still in Event Mode
+        assert inst.updateDiscreteStates() == (False, False, False, False, False, 0.0)
+        inst.enterStepMode()
+        assert inst.raw_do_step(0.0, 0.004) == (H.OK, False, False, False, 0.004)
+        assert inst.raw("fmi3EnterEventMode") == H.OK
+        inst.enterStepMode()
     finally:
-        inst.free()
-    inst = H3.Instance("LuGreBallScrew", event_mode_used=False)
+        inst.freeInstance()
+    inst = H.fmu3("LuGreBallScrew").instantiate(eventModeUsed=False)
     try:
         inst.initialize()
-        assert inst.raw("fmi3EnterEventMode") == H3.ERROR
-        assert any("eventModeUsed" in m for m in inst.errors())
-        assert inst.raw("fmi3EnterStepMode") == H3.ERROR  # already in Step Mode
+        assert inst.raw("fmi3EnterEventMode") == H.ERROR
+        assert any("eventModeUsed" in m for m in inst.log.errors())
+        assert inst.raw("fmi3EnterStepMode") == H.ERROR  # already in Step Mode
     finally:
-        inst.free()
+        inst.freeInstance()
 
 
 def steps(inst, first, end):
     """doStep k = first .. end-1 at 4 ms; q and z after each step."""
     trace = []
     for k in range(first, end):
-        inst.fmu.doStep(k * 0.004, 0.004)
-        trace.append(inst.fmu.getFloat64([inst.vr("q"), inst.vr("z")]))
+        inst.doStep(k * 0.004, 0.004)
+        trace.append(inst.getFloat64([inst.vr("q"), inst.vr("z")]))
     return trace
 
 
 def test_fmu_state_round_trip_and_serialization():
-    inst = H3.Instance("LuGreBallScrew")
+    inst = H.fmu3("LuGreBallScrew").instantiate()
     try:
         inst.initialize()
         inst.set("u", 0.3)
         steps(inst, 0, 50)
-        state = inst.fmu.getFMUState()
-        blob = inst.fmu.serializeFMUState(state)
+        state = inst.getFMUState()
+        blob = inst.serializeFMUState(state)
         reference = steps(inst, 50, 100)
-        inst.fmu.setFMUState(state)
+        inst.setFMUState(state)
         assert inst.get("time") == 50 * 0.004
         again = steps(inst, 50, 100)
         assert again == reference
-        inst.fmu.freeFMUState(state)
+        inst.freeFMUState(state)
     finally:
-        inst.free()
-    fresh = H3.Instance("LuGreBallScrew")
+        inst.freeInstance()
+    fresh = H.fmu3("LuGreBallScrew").instantiate()
     try:
-        restored = fresh.fmu.deserializeFMUState(blob)
-        fresh.fmu.setFMUState(restored)
+        restored = fresh.deserializeFMUState(blob)
+        fresh.setFMUState(restored)
         assert steps(fresh, 50, 100) == reference
         damaged = bytearray(blob)
         damaged[-20] ^= 1
         data = (c_uint8 * len(damaged)).from_buffer(damaged)
         state = c_void_p()
-        assert fresh.raw("fmi3DeserializeFMUState", data, len(damaged), byref(state)) == H3.ERROR
+        assert fresh.raw("fmi3DeserializeFMUState", data, len(damaged), byref(state)) == H.ERROR
         assert not state
-        assert any("checksum" in m for m in fresh.errors())
+        assert any("checksum" in m for m in fresh.log.errors())
     finally:
-        fresh.free()
+        fresh.freeInstance()
 
 
 def test_tunable_parameter_after_initialization():
-    inst = H3.Instance("FrictionController")
+    inst = H.fmu3("FrictionController").instantiate()
     try:
         inst.initialize()
-        assert H3.raw_set_float64(inst, [inst.vr("beta")], [80.0]) == H3.OK
+        assert inst.raw_set_float64([inst.vr("beta")], [80.0]) == H.OK
         assert inst.get("beta") == 80.0
-        assert H3.raw_set_float64(inst, [inst.vr("beta")], [-1.0]) == H3.ERROR  # refused by the model
+        assert inst.raw_set_float64([inst.vr("beta")], [-1.0]) == H.ERROR  # refused by the model
         assert inst.get("beta") == 80.0
-        assert H3.raw_set_float64(inst, [inst.vr("J")], [1.0]) == H3.ERROR  # fixed
-        assert any("fixed parameter" in m and "StepMode" in m for m in inst.errors())
+        assert inst.raw_set_float64([inst.vr("J")], [1.0]) == H.ERROR  # fixed
+        assert any("fixed parameter" in m and "StepMode" in m for m in inst.log.errors())
     finally:
-        inst.free()
+        inst.freeInstance()
 
 
 def test_error_paths_return_error_with_a_message():
-    inst = H3.Instance("LuGreBallScrew")
+    inst = H.fmu3("LuGreBallScrew").instantiate()
     try:
         checks = []
-        inst.fmu.enterInitializationMode(startTime=0.0)
-        n_vars = len(inst.md.modelVariables)
-        checks.append(("bad value reference", H3.raw_get_float64(inst, [n_vars + 5])[0], "does not exist"))
-        checks.append(("wrong nValues", H3.raw_get_float64(inst, [inst.vr("J")], n_values=3)[0], "nValues = 3"))
-        checks.append(("wrong nValues on set", H3.raw_set_float64(inst, [inst.vr("J")], [1.0], n_values=0), "nValues = 0"))
+        inst.enterInitializationMode(startTime=0.0)
+        n_vars = len(inst.description.modelVariables)
+        checks.append(("bad value reference", inst.raw_get_float64([n_vars + 5])[0], "does not exist"))
+        checks.append(("wrong nValues", inst.raw_get_float64([inst.vr("J")], n_values=3)[0], "nValues = 3"))
+        checks.append(("wrong nValues on set", inst.raw_set_float64([inst.vr("J")], [1.0], n_values=0), "nValues = 0"))
         checks.append(("NULL values", inst.raw("fmi3GetFloat64", (c_uint32 * 1)(inst.vr("J")), 1, None, 1), "NULL"))
         checks.append(("NULL references", inst.raw("fmi3SetFloat64", None, 1, (c_double * 1)(1.0), 1), "NULL"))
-        checks.append(("Int32 read of a Float64", H3.raw_get_int32(inst, [inst.vr("J")])[0], "not Integer"))
-        checks.append(("set time", H3.raw_set_float64(inst, [inst.vr("time")], [1.0]), "independent"))
-        checks.append(("non-finite", H3.raw_set_float64(inst, [inst.vr("J")], [float("nan")]), "not finite"))
-        checks.append(("wrong state", H3.raw_do_step(inst, 0.0, 0.004)[0], "InitializationMode"))
+        checks.append(("Int32 read of a Float64", inst.raw_get_int32([inst.vr("J")])[0], "not Integer"))
+        checks.append(("set time", inst.raw_set_float64([inst.vr("time")], [1.0]), "independent"))
+        checks.append(("non-finite", inst.raw_set_float64([inst.vr("J")], [float("nan")]), "not finite"))
+        checks.append(("wrong state", inst.raw_do_step(0.0, 0.004)[0], "InitializationMode"))
         checks.append(("no Float32 variables", inst.raw("fmi3GetFloat32", (c_uint32 * 1)(0), 1, (c_float * 1)(), 1), "no variables"))
         checks.append(("Model Exchange", inst.raw("fmi3EnterContinuousTimeMode"), "fmi3EnterContinuousTimeMode: illegal call sequence"))
         checks.append(("clocks", inst.raw("fmi3GetClock", (c_uint32 * 1)(0), 1, (c_bool * 1)()), "clocks"))
-        inst.fmu.exitInitializationMode()
+        inst.exitInitializationMode()
         checks.append(("NULL lastSuccessfulTime",
                        inst.raw("fmi3DoStep", c_double(0.0), c_double(0.004), c_bool(False),
                                 byref(c_bool()), byref(c_bool()), byref(c_bool()), None), "NULL"))
-        checks.append(("communication point", H3.raw_do_step(inst, 1.0, 0.004)[0], "does not match"))
+        checks.append(("communication point", inst.raw_do_step(1.0, 0.004)[0], "does not match"))
         for what, status, text in checks:
-            assert status == H3.ERROR, what
-        errors = inst.errors()
+            assert status == H.ERROR, what
+        errors = inst.log.errors()
         for what, _, text in checks:
             assert any(text in m for m in errors), f"{what}: no message with {text!r} in {errors}"
         # The refusals changed nothing: the instance still steps.
-        assert H3.raw_do_step(inst, 0.0, 0.004)[0] == H3.OK
+        assert inst.raw_do_step(0.0, 0.004)[0] == H.OK
     finally:
-        inst.free()
+        inst.freeInstance()
 
 
 def test_other_interface_types_are_not_instantiated():
     """The controller is Co-Simulation only (the plant provides Model Exchange too:
     test_model_exchange.py)."""
-    md, _ = H3.unpacked("FrictionController")
-    inst = H3.Instance("FrictionController")
+    md = H.fmu3("FrictionController").md
+    inst = H.fmu3("FrictionController").instantiate()
     try:
         messages = []
-        log = H3.fmi3LogMessageCallback(lambda _e, s, _c, m: messages.append(m.decode()))
-        handle = inst.fmu._functions["fmi3InstantiateModelExchange"](b"me", md.guid.encode(), b"", False, False, None, log)
+        log = fmi3LogMessageCallback(lambda _e, s, _c, m: messages.append(m.decode()))
+        handle = inst._functions["fmi3InstantiateModelExchange"](b"me", md.guid.encode(), b"", False, False, None, log)
         assert not handle
         assert any("Co-Simulation" in m for m in messages)
     finally:
-        inst.free()
+        inst.freeInstance()
 
 
 def test_wrong_instantiation_token_fails():
     with pytest.raises(Exception, match="instantiate"):
-        H3.Instance("LuGreBallScrew", token="{00000000-0000-0000-0000-000000000000}")
+        H.fmu3("LuGreBallScrew").instantiate(guid="{00000000-0000-0000-0000-000000000000}")
 
 
 def test_variable_dependencies_agree_with_the_description():
-    inst = H3.Instance("FrictionController")
+    inst = H.fmu3("FrictionController").instantiate()
     try:
-        md = inst.md
+        md = inst.description
         by_vr = {v.valueReference: v for v in md.modelVariables}
         inst.initialize()
         for unknown in md.outputs:
             vr = unknown.variable.valueReference
             n = c_size_t()
-            assert inst.raw("fmi3GetNumberOfVariableDependencies", c_uint32(vr), byref(n)) == H3.OK
+            assert inst.raw("fmi3GetNumberOfVariableDependencies", c_uint32(vr), byref(n)) == H.OK
             independents = (c_uint32 * n.value)()
             elements = (c_size_t * n.value)()
             kinds = (c_int * n.value)()
             status = inst.raw("fmi3GetVariableDependencies", c_uint32(vr), elements, independents, (c_size_t * n.value)(),
                               kinds, n.value)
-            assert status == H3.OK
+            assert status == H.OK
             assert sorted(by_vr[i].name for i in independents) == sorted(d.name for d in unknown.dependencies)
             assert all(k == 5 for k in kinds)  # fmi3Dependent
     finally:
-        inst.free()
+        inst.freeInstance()

@@ -44,7 +44,7 @@ def alone(fmu, params, inputs, name):
     try:
         return H.run_inputs(s, fmu.md, inputs, H_STEP, outputs)
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_two_instances_interleaved_equal_alone(fmu):
@@ -79,11 +79,11 @@ def test_two_instances_interleaved_equal_alone(fmu):
         rows_b.append(b.getReal(vr_out))
         rows_a.append(a.getReal(vr_out))
     finally:
-        H.close(a)
+        a.close()
     # b keeps working after a is freed
     b.doStep(currentCommunicationPoint=N * H_STEP, communicationStepSize=H_STEP)
     assert np.all(np.isfinite(b.getReal(vr_out)))
-    H.close(b)
+    b.close()
 
     rows_a, rows_b = np.array(rows_a), np.array(rows_b)
     for i, name in enumerate(outputs):
@@ -99,7 +99,7 @@ def test_instances_do_not_share_parameters(fmu):
     a = H.new_slave(fmu.unzipdir, fmu.md, name="a")
     b = H.new_slave(fmu.unzipdir, fmu.md, name="b")
     try:
-        H.set_params(a, fmu.md, {real: 1.5, integer: new_int})
+        a.set_values({real: 1.5, integer: new_int})
         for s in (a, b):
             s.setupExperiment(startTime=0.0)
             s.enterInitializationMode()

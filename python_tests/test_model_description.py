@@ -5,6 +5,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 import fmu_helpers as H
+from cosim import fmu as F
 
 
 def test_validate_fmu(fmu):
@@ -82,14 +83,14 @@ def test_version_and_platform(fmu):
 
 def _get(slave, v):
     if v.type == "Integer":
-        return H.raw_get_integer(slave, [v.valueReference])
-    return H.raw_get_real(slave, [v.valueReference])
+        return slave.raw_get_integer([v.valueReference])
+    return slave.raw_get_real([v.valueReference])
 
 
 def _set(slave, v, value):
     if v.type == "Integer":
-        return H.raw_set_integer(slave, [v.valueReference], [value])
-    return H.raw_set_real(slave, [v.valueReference], [value])
+        return slave.raw_set_integer([v.valueReference], [value])
+    return slave.raw_set_real([v.valueReference], [value])
 
 
 def _start(v):
@@ -114,7 +115,7 @@ def test_all_variables_readable_in_initialization_mode_and_start_values(fmu):
             status, (value,) = _get(s, v)
             assert status == H.OK and math.isfinite(value), v.name
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_plant_outputs_at_start_follow_initial_state(unzipdir, md):
@@ -125,7 +126,7 @@ def test_plant_outputs_at_start_follow_initial_state(unzipdir, md):
         for out, par in (("q", "q0"), ("qdot", "qdot0"), ("z", "z0"), ("q_meas", "q0")):
             assert _get(s, vs[out])[1][0] == float(vs[par].start), out
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_wrong_type_access_is_refused(fmu):
@@ -136,10 +137,10 @@ def test_wrong_type_access_is_refused(fmu):
     try:
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
-        assert H.raw_get_integer(s, [real.valueReference])[0] == H.ERROR
-        assert H.raw_get_real(s, [integer.valueReference])[0] == H.ERROR
-        assert H.raw_set_integer(s, [real.valueReference], [1]) == H.ERROR
-        assert H.raw_set_real(s, [integer.valueReference], [1.0]) == H.ERROR
+        assert s.raw_get_integer([real.valueReference])[0] == H.ERROR
+        assert s.raw_get_real([integer.valueReference])[0] == H.ERROR
+        assert s.raw_set_integer([real.valueReference], [1]) == H.ERROR
+        assert s.raw_set_real([integer.valueReference], [1.0]) == H.ERROR
     finally:
         s.freeInstance()
 
@@ -170,12 +171,12 @@ def test_parameters_and_inputs_writable_before_init(fmu):
         for v in writable:
             status, (value,) = _get(s, v)
             assert status == H.OK and value == written[v.name], f"{v.name}: wrote {written[v.name]}, read {value}"
-        assert H.raw(s, "fmi2ExitInitializationMode") == H.OK, s.log.dump()
+        assert s.raw("fmi2ExitInitializationMode") == H.OK, s.log.dump()
         for v in writable:
             status, (value,) = _get(s, v)
             assert status == H.OK and value == written[v.name], f"{v.name} after init: read {value}"
     finally:
-        H.close(s)
+        s.close()
 
 
 def test_inputs_writable_in_every_phase(fmu):
@@ -195,7 +196,7 @@ def test_inputs_writable_in_every_phase(fmu):
             assert _set(s, v, -0.002) == H.OK, s.log.dump()
             assert _get(s, v) == (H.OK, [-0.002]), v.name
     finally:
-        H.close(s)
+        s.close()
 
 
 @pytest.mark.parametrize("phase", ["instantiated", "initialization", "stepping"])
@@ -212,7 +213,7 @@ def test_outputs_not_writable(fmu, phase):
                 s.enterInitializationMode()
             if phase == "stepping":
                 s.exitInitializationMode()
-            status = H.raw_set_real(s, [v.valueReference], [0.5])
+            status = s.raw_set_real([v.valueReference], [0.5])
             assert status == H.ERROR, f"setting output {v.name} in {phase}: status {status}"
             assert any(v.name in m for m in s.log.errors()), s.log.dump()
         finally:
@@ -230,13 +231,13 @@ def test_undeclared_value_reference_is_an_error(fmu):
                 s.setupExperiment(startTime=0.0)
                 s.enterInitializationMode()
                 if op == "get_real":
-                    status = H.raw_get_real(s, [vr])[0]
+                    status = s.raw_get_real([vr])[0]
                 elif op == "get_integer":
-                    status = H.raw_get_integer(s, [vr])[0]
+                    status = s.raw_get_integer([vr])[0]
                 elif op == "set_real":
-                    status = H.raw_set_real(s, [vr], [1.0])
+                    status = s.raw_set_real([vr], [1.0])
                 else:
-                    status = H.raw_set_integer(s, [vr], [1])
+                    status = s.raw_set_integer([vr], [1])
                 assert status == H.ERROR, f"{op} vr={vr}: status {status}"
                 assert any(str(vr) in m for m in s.log.errors()), f"{op} vr={vr}: {s.log.dump()}"
             finally:
@@ -249,10 +250,10 @@ def test_guid_matches_and_wrong_guid_fails(fmu):
     H.new_slave(fmu.unzipdir, md, name=fmu.name).freeInstance()
     # fmpy's instantiate raises Exception('Failed to instantiate model') when fmi2Instantiate
     # returns NULL.
-    capture = H.LogCapture()
+    capture = F.Log()
     wrong = "{00000000-0000-0000-0000-000000000000}"
     with pytest.raises(Exception, match="Failed to instantiate"):
-        H.new_slave(fmu.unzipdir, md, guid=wrong, capture=capture)
+        H.new_slave(fmu.unzipdir, md, guid=wrong, log=capture)
     assert any(wrong in m and md.guid in m for m in capture.errors()), capture.dump()
 
 
@@ -261,7 +262,7 @@ def test_the_two_fmus_refuse_each_others_guid(fmu_loader):
     a, b = (fmu_loader(n) for n in H.FMU_NAMES)
     assert a.md.guid != b.md.guid
     for this, other in ((a, b), (b, a)):
-        capture = H.LogCapture()
+        capture = F.Log()
         with pytest.raises(Exception, match="Failed to instantiate"):
-            H.new_slave(this.unzipdir, this.md, guid=other.md.guid, capture=capture)
+            H.new_slave(this.unzipdir, this.md, guid=other.md.guid, log=capture)
         assert capture.errors(), capture.dump()

@@ -11,15 +11,14 @@ from ctypes import byref, c_bool, c_double, c_int, c_size_t, c_uint32, c_void_p
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Model, fmi2EventInfo
-from fmpy.fmi3 import FMU3Model, fmi3LogMessageCallback
+from fmpy.fmi2 import fmi2EventInfo
 from fmpy.validation import validate_fmu
 
-import fmi3_helpers as H3
 import fmu_helpers as H
+from cosim import fmu as F
 from lugre_reference import CASE2, PAPER
 
-PATHS = {"fmi2": H.FMU_PATH, "fmi3": H3.fmu3_path("LuGreBallScrew")}
+PATHS = {"fmi2": H.FMU_PATH, "fmi3": H.fmu3_path("LuGreBallScrew")}
 H_STEP, N_STEPS = 0.004, 5000
 T = np.arange(N_STEPS) * H_STEP
 PROFILES = {
@@ -50,7 +49,7 @@ def run_cs(params, u):
     try:
         return H.run_steps(slave, md, u, H_STEP, outputs=("q",))["q"]
     finally:
-        H.close(slave)
+        slave.close()
 
 
 def run_me(version, params, u, rtol):
@@ -83,7 +82,7 @@ def test_description_declares_both_interfaces_and_the_states(version):
 
 
 def test_controller_declares_no_model_exchange():
-    for path in (H.CTRL_PATH, H3.fmu3_path("FrictionController")):
+    for path in (H.CTRL_PATH, H.fmu3_path("FrictionController")):
         assert read_model_description(str(path)).modelExchange is None
 
 
@@ -117,30 +116,18 @@ def test_cvode_converges_to_co_simulation(version):
 # --- one ME instance, driven by hand -----------------------------------------------------------
 
 class MEInstance:
-    """An fmpy FMU2Model or FMU3Model of the plant with its log; derivatives and Jacobian at a
+    """A cosim.fmu Model Exchange instance (fmpy FMU2Model or FMU3Model) of the plant with its log; derivatives and Jacobian at a
     state set through fmi*SetContinuousStates."""
 
     def __init__(self, version):
         self.version = version
-        path = str(PATHS[version])
-        self.md = read_model_description(path)
+        self.fmu = F.instantiate(PATHS[version], "me", kind="me")
+        self.md = self.fmu.description
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        unzipdir = extract(path)
-        kwargs = dict(guid=self.md.guid, unzipDirectory=unzipdir, modelIdentifier="LuGreBallScrew", instanceName="me")
-        if version == "fmi2":
-            self.fmu = FMU2Model(**kwargs)
-            self.log = H.LogCapture()
-            self.fmu.instantiate(callbacks=self.log.callbacks)
-            self.prefix = "fmi2"
-        else:
-            self.fmu = FMU3Model(**kwargs)
-            self.records = []
-            self._callback = fmi3LogMessageCallback(lambda _e, s, _c, m: self.records.append(m.decode()))
-            self.fmu.instantiate(logMessage=lambda _e, s, _c, m: self.records.append(m.decode()))
-            self.prefix = "fmi3"
+        self.prefix = "fmi2" if version == "fmi2" else "fmi3"
 
     def errors(self):
-        return self.log.errors() if self.version == "fmi2" else self.records
+        return self.fmu.log.errors()
 
     def raw(self, name, *args):
         return self.fmu._functions[self.prefix + name](self.fmu.component, *args)
@@ -326,17 +313,17 @@ def c_symbol(fmu, name, argtypes=(c_void_p, c_double)):
 
 def test_co_simulation_instances_refuse_model_exchange_calls():
     """The plant instantiated for CS, and the controller (CS only), refuse ME calls."""
-    inst = H3.Instance("LuGreBallScrew")
+    inst = H.fmu3("LuGreBallScrew").instantiate()
     try:
         inst.initialize()
         x = (c_double * 3)()
-        get_states = c_symbol(inst.fmu, "fmi3GetContinuousStates", (c_void_p, c_void_p, c_size_t))
-        assert get_states(inst.fmu.component, x, 3) == H3.ERROR
-        count = c_symbol(inst.fmu, "fmi3GetNumberOfContinuousStates", (c_void_p, c_void_p))
-        assert count(inst.fmu.component, byref(c_size_t())) == H3.ERROR
-        assert any("instantiated for Co-Simulation" in m for m in inst.errors())
+        get_states = c_symbol(inst, "fmi3GetContinuousStates", (c_void_p, c_void_p, c_size_t))
+        assert get_states(inst.component, x, 3) == H.ERROR
+        count = c_symbol(inst, "fmi3GetNumberOfContinuousStates", (c_void_p, c_void_p))
+        assert count(inst.component, byref(c_size_t())) == H.ERROR
+        assert any("instantiated for Co-Simulation" in m for m in inst.log.errors())
     finally:
-        inst.free()
+        inst.freeInstance()
     unzipdir = extract(str(H.FMU_PATH))
     md = read_model_description(unzipdir)
     slave = H.initialized_slave(unzipdir, md)
@@ -344,10 +331,10 @@ def test_co_simulation_instances_refuse_model_exchange_calls():
         assert c_symbol(slave, "fmi2SetTime")(slave.component, c_double(0.0)) == H.ERROR
         assert any("illegal call sequence: not allowed in state StepComplete" in m for m in slave.log.errors())
     finally:
-        H.close(slave)
-    ctrl = H3.Instance("FrictionController")
+        slave.close()
+    ctrl = H.fmu3("FrictionController").instantiate()
     try:
-        assert c_symbol(ctrl.fmu, "fmi3SetTime")(ctrl.fmu.component, c_double(0.0)) == H3.ERROR
-        assert any("not supported" in m for m in ctrl.errors())
+        assert c_symbol(ctrl, "fmi3SetTime")(ctrl.component, c_double(0.0)) == H.ERROR
+        assert any("not supported" in m for m in ctrl.log.errors())
     finally:
-        ctrl.free()
+        ctrl.freeInstance()

@@ -95,7 +95,7 @@ class Run:
         if hook is not None:
             hook(self)
         self.rows.append(self.s.getReal(self.out))
-        status = H.raw_do_step(self.s, self.k * H_STEP, H_STEP)
+        status = self.s.raw_do_step(self.k * H_STEP, H_STEP)
         assert status == H.OK, (status, self.s.log.dump())
         self.k += 1
 
@@ -105,15 +105,15 @@ class Run:
         return self
 
     def set(self, name, value):
-        return H.raw_set_real(self.s, [self.vr(name)], [value])
+        return self.s.raw_set_real([self.vr(name)], [value])
 
     def get(self, name):
-        status, values = H.raw_get_real(self.s, [self.vr(name)])
+        status, values = self.s.raw_get_real([self.vr(name)])
         assert status == H.OK
         return values[0]
 
     def close(self):
-        H.close(self.s)
+        self.s.close()
 
 
 def reference(fmu, n=N, params=None):
@@ -145,22 +145,22 @@ def test_tunable_sets_accepted_before_and_after_initialisation(fmu, state):
                 s.enterInitializationMode()
             if state == "StepComplete":
                 s.exitInitializationMode()
-                assert H.raw_do_step(s, 0.0, H_STEP) == H.OK
+                assert s.raw_do_step(0.0, H_STEP) == H.OK
             vr = fmu.vars[name].valueReference
-            assert H.raw_set_real(s, [vr], [NEW[name]]) == H.OK, (name, s.log.dump())
+            assert s.raw_set_real([vr], [NEW[name]]) == H.OK, (name, s.log.dump())
             if state != "Instantiated":  # fmi2GetReal is not allowed in Instantiated
-                assert H.raw_get_real(s, [vr]) == (H.OK, [NEW[name]]), name
+                assert s.raw_get_real([vr]) == (H.OK, [NEW[name]]), name
             if state == "StepComplete":
-                assert H.raw_do_step(s, H_STEP, H_STEP) == H.OK, (name, s.log.dump())
+                assert s.raw_do_step(H_STEP, H_STEP) == H.OK, (name, s.log.dump())
             else:
                 if state == "Instantiated":
                     s.setupExperiment(startTime=0.0)
                     s.enterInitializationMode()
-                assert H.raw(s, "fmi2ExitInitializationMode") == H.OK, (name, s.log.dump())
-            assert H.raw_get_real(s, [vr]) == (H.OK, [NEW[name]]), name
+                assert s.raw("fmi2ExitInitializationMode") == H.OK, (name, s.log.dump())
+            assert s.raw_get_real([vr]) == (H.OK, [NEW[name]]), name
             assert s.log.errors() == [], s.log.dump()
         finally:
-            H.close(s)
+            s.close()
 
 
 def test_several_tunable_values_in_one_call_are_checked_together(plant):
@@ -169,7 +169,7 @@ def test_several_tunable_values_in_one_call_are_checked_together(plant):
     for order in (["T_c", "T_s"], ["T_s", "T_c"]):
         r = Run(plant).run(5)
         values = {"T_c": 0.3, "T_s": 0.4}
-        assert H.raw_set_real(r.s, [r.vr(n) for n in order], [values[n] for n in order]) == H.OK, r.s.log.dump()
+        assert r.s.raw_set_real([r.vr(n) for n in order], [values[n] for n in order]) == H.OK, r.s.log.dump()
         assert (r.get("T_c"), r.get("T_s")) == (0.3, 0.4)
         r.run(3)
         r.close()
@@ -201,7 +201,7 @@ def test_plant_tuning_changes_the_trajectory_from_the_next_step_only(plant):
 def test_plant_doubled_t_c_changes_the_friction_torque_from_that_step_on(plant):
     """The example of the contract: T_c (and T_s, to keep T_c <= T_s) doubled at t_K."""
     ref = Run(plant).run(N)
-    tuned = Run(plant).run(N, {K: lambda run: H.raw_set_real(run.s, [run.vr("T_c"), run.vr("T_s")], [0.176, 0.22])})
+    tuned = Run(plant).run(N, {K: lambda run: run.s.raw_set_real([run.vr("T_c"), run.vr("T_s")], [0.176, 0.22])})
     i_tf = H.OUTPUTS.index("T_f")
     a, b = np.array(ref.rows), np.array(tuned.rows)
     ref.close()
@@ -226,7 +226,7 @@ class Loop:
         self.rows = []
 
     def set(self, name, value):
-        return H.raw_set_real(self.c, [self.ctrl.vars[name].valueReference], [value])
+        return self.c.raw_set_real([self.ctrl.vars[name].valueReference], [value])
 
     def run(self, n, hooks=None):
         for k in range(n):
@@ -238,12 +238,12 @@ class Loop:
             self.p.setReal([self.u], [c[0]])
             self.rows.append(list(y) + list(c))
             for s in (self.c, self.p):
-                assert H.raw_do_step(s, k * H_STEP, H_STEP) == H.OK, s.log.dump()
+                assert s.raw_do_step(k * H_STEP, H_STEP) == H.OK, s.log.dump()
         return self
 
     def close(self):
-        H.close(self.p)
-        H.close(self.c)
+        self.p.close()
+        self.c.close()
 
 
 # The first sample whose u a tuning at t_K changes (row index - K). The gains of the law act on the
@@ -271,7 +271,7 @@ def test_controller_tuning_changes_u_from_the_next_sample(plant, ctrl, delay):
     for name in sorted(TUNABLE["FrictionController"]):
         r = Loop(plant, ctrl, params)
         r.run(N, {K: lambda loop, name=name: loop.set(name, NEW[name]) == H.OK or pytest.fail(loop.c.log.dump())})
-        assert H.raw_get_real(r.c, [ctrl.vars[name].valueReference]) == (H.OK, [NEW[name]])
+        assert r.c.raw_get_real([ctrl.vars[name].valueReference]) == (H.OK, [NEW[name]])
         got = bits(r.rows)
         r.close()
         assert got[:K] == ref_rows[:K], name
@@ -302,7 +302,7 @@ def test_controller_beta_set_after_reading_u_leaves_the_served_u(plant, ctrl):
         served = loop.c.getReal([vu])[0]
         assert loop.set("beta", 90.0) == H.OK
         again.append((served, loop.c.getReal([vu])[0]))
-        assert H.raw_set_real(loop.c, [ctrl.vars["beta"].valueReference], [60.0]) == H.OK
+        assert loop.c.raw_set_real([ctrl.vars["beta"].valueReference], [60.0]) == H.OK
         assert loop.c.getReal([vu])[0] == served  # back to the old value: the old law
         assert loop.set("beta", 90.0) == H.OK
 
@@ -325,13 +325,13 @@ def _in_state(fmu, state):
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
         s.exitInitializationMode()
-        assert H.raw_do_step(s, 0.0, H_STEP) == H.OK
+        assert s.raw_do_step(0.0, H_STEP) == H.OK
     if state == "Terminated":
         s.terminate()
     if state == "Error":
         vrs = [v.valueReference for v in fmu.md.modelVariables if v.causality == "input"]
-        assert H.raw_set_real(s, vrs, [1e308] * len(vrs)) == H.OK
-        assert H.raw_do_step(s, H_STEP, H_STEP) == H.ERROR, s.log.dump()
+        assert s.raw_set_real(vrs, [1e308] * len(vrs)) == H.OK
+        assert s.raw_do_step(H_STEP, H_STEP) == H.ERROR, s.log.dump()
     s.log.clear()
     return s
 
@@ -345,11 +345,11 @@ def test_fixed_parameters_refused_after_initialisation(fmu):
             start = int(v.start) if v.type == "Integer" else float(v.start)
             s.log.clear()
             if v.type == "Integer":
-                status = H.raw_set_integer(s, [v.valueReference], [start + 1])
-                back = H.raw_get_integer(s, [v.valueReference])
+                status = s.raw_set_integer([v.valueReference], [start + 1])
+                back = s.raw_get_integer([v.valueReference])
             else:
-                status = H.raw_set_real(s, [v.valueReference], [start * 1.5 + 0.1])
-                back = H.raw_get_real(s, [v.valueReference])
+                status = s.raw_set_real([v.valueReference], [start * 1.5 + 0.1])
+                back = s.raw_get_real([v.valueReference])
             assert status == H.ERROR, v.name
             assert any(v.name in m and "fixed" in m for m in s.log.errors()), (v.name, s.log.dump())
             assert back == (H.OK, [start]), v.name
@@ -358,12 +358,12 @@ def test_fixed_parameters_refused_after_initialisation(fmu):
                      and v.type == "Real")
         tun = sorted(TUNABLE[fmu.name])[0]
         vr_t = fmu.vars[tun].valueReference
-        before = H.raw_get_real(s, [vr_t])
-        assert H.raw_set_real(s, [vr_t, fixed.valueReference], [NEW[tun], float(fixed.start) * 2]) == H.ERROR
-        assert H.raw_get_real(s, [vr_t]) == before
-        assert H.raw_do_step(s, H_STEP, H_STEP) == H.OK
+        before = s.raw_get_real([vr_t])
+        assert s.raw_set_real([vr_t, fixed.valueReference], [NEW[tun], float(fixed.start) * 2]) == H.ERROR
+        assert s.raw_get_real([vr_t]) == before
+        assert s.raw_do_step(H_STEP, H_STEP) == H.OK
     finally:
-        H.close(s)
+        s.close()
 
 
 @pytest.mark.parametrize("state", ["Terminated", "Error"])
@@ -372,16 +372,16 @@ def test_tunable_sets_refused_in_terminated_and_error(fmu, state):
     try:
         for name in sorted(TUNABLE[fmu.name]):
             vr = fmu.vars[name].valueReference
-            status, before = H.raw_get_real(s, [vr])
+            status, before = s.raw_get_real([vr])
             assert status == H.OK
             s.log.clear()
-            assert H.raw_set_real(s, [vr], [NEW[name]]) == H.ERROR, name
+            assert s.raw_set_real([vr], [NEW[name]]) == H.ERROR, name
             assert s.log.errors(), (name, "no message")
-            assert H.raw_get_real(s, [vr]) == (H.OK, before), name
+            assert s.raw_get_real([vr]) == (H.OK, before), name
         # the instance is still usable through the legal path
-        assert H.raw(s, "fmi2Reset") == H.OK
+        assert s.raw("fmi2Reset") == H.OK
     finally:
-        H.close(s)
+        s.close()
 
 
 # ---------------------------------------------------------------- invalid values: refused, the old value kept
@@ -416,7 +416,7 @@ def test_bad_value_in_a_call_with_good_ones_keeps_all_old_values(fmu):
 
     def mixed(run):
         old = (run.get(good), run.get(bad))
-        assert H.raw_set_real(run.s, [run.vr(good), run.vr(bad)], [NEW[good], BAD[bad][0]]) == H.ERROR
+        assert run.s.raw_set_real([run.vr(good), run.vr(bad)], [NEW[good], BAD[bad][0]]) == H.ERROR
         assert (run.get(good), run.get(bad)) == old
 
     r = Run(fmu).run(N, {K: mixed})
@@ -486,7 +486,7 @@ def test_serialized_state_after_tuning_reproduces_the_trajectory_in_a_fresh_inst
         b.setFMUstate(restored)
         b.freeFMUstate(restored)
         for name in names:
-            assert H.raw_get_real(b, [fmu.vars[name].valueReference]) == (H.OK, [NEW[name]]), name
+            assert b.raw_get_real([fmu.vars[name].valueReference]) == (H.OK, [NEW[name]]), name
         runner = Run.__new__(Run)
         runner.fmu, runner.s, runner.inputs = fmu, b, inputs_of(fmu)
         runner.out = [fmu.vars[x].valueReference for x in outputs_of(fmu)]
@@ -494,16 +494,16 @@ def test_serialized_state_after_tuning_reproduces_the_trajectory_in_a_fresh_inst
         runner.run(N - K)
         assert bits(runner.rows) == expected
     finally:
-        H.close(b)
+        b.close()
 
 
 def test_reset_restores_the_start_values_of_tuned_parameters(fmu):
     r = Run(fmu).run(5)
     for name in TUNABLE[fmu.name]:
         assert r.set(name, NEW[name]) == H.OK
-    assert H.raw(r.s, "fmi2Reset") == H.OK
+    assert r.s.raw("fmi2Reset") == H.OK
     r.s.setupExperiment(startTime=0.0)
     r.s.enterInitializationMode()  # fmi2GetReal is not allowed in Instantiated
     for name in TUNABLE[fmu.name]:
-        assert H.raw_get_real(r.s, [r.vr(name)]) == (H.OK, [float(fmu.vars[name].start)]), name
+        assert r.s.raw_get_real([r.vr(name)]) == (H.OK, [float(fmu.vars[name].start)]), name
     r.close()
