@@ -15,13 +15,11 @@
 
 from __future__ import annotations
 
-import ctypes
 import itertools
 import tempfile
 import weakref
 from ctypes import byref, c_bool, c_double, c_int, c_int32, c_uint, c_uint32
 from functools import lru_cache
-from pathlib import Path
 
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
