@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from .loop import PLANT_FMU
-from .slave import Slave
+from .fmu import Slave
 
 STATIC = ("T_c", "T_s", "qdot_s", "stribeck_exponent", "sigma2")
 DYNAMIC = ("sigma0", "sigma1")
@@ -91,7 +91,7 @@ def run_plant(params: dict, time_, u, encoder_counts: int = 40_000, J: float = D
         q[0] = out.read()
         for k in range(len(time_) - 1):
             uin.write((u[k],))
-            plant.fmu.fmi2DoStep(plant.fmu.component, time_[k], time_[k + 1] - time_[k], 1)
+            plant.fmi2DoStep(plant.component, time_[k], time_[k + 1] - time_[k], 1)
             q[k + 1] = out.read()
     finally:
         plant.free()
@@ -134,7 +134,7 @@ class FMUSimulator:
         self.plant = Slave(plant_fmu, "identify", {"J": J, "encoder_counts": 0,
                                                    "integrator_tolerance": tolerance},
                            stop_time=float(time_[-1]))
-        self.initial = self.plant.fmu.getFMUstate()
+        self.initial = self.plant.getFMUstate()
         self.names = list(PARAMETERS)
         self.par = self.plant.reals(self.names)
         self.uin = self.plant.reals(["u"])
@@ -145,7 +145,7 @@ class FMUSimulator:
         """q at self.time (starting from rest at q = 0)."""
         from fmpy.fmi1 import FMICallException
         self.calls += 1
-        fmu = self.plant.fmu
+        fmu = self.plant
         fmu.setFMUstate(self.initial)
         try:
             self.par.write([float(params[n]) for n in self.names])
@@ -165,7 +165,7 @@ class FMUSimulator:
 
     def free(self):
         try:
-            self.plant.fmu.freeFMUstate(self.initial)
+            self.plant.freeFMUstate(self.initial)
         finally:
             self.plant.free()
 
@@ -493,7 +493,7 @@ CASE2_TORQUE_SCALE = 0.25
 def case2_plant() -> dict:
     """The seven friction parameters of the paper's case-2 plant (defaults, CASE2_FACTORS)."""
     from .loop import case_parameters
-    from .slave import start_values
+    from .fmu import start_values
     defaults = start_values(PLANT_FMU)
     return {k: float({**defaults, **case_parameters(2)}[k]) for k in PARAMETERS}
 

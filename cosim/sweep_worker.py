@@ -79,7 +79,7 @@ class Pair:
     """A plant and a controller instance, reset and re-initialised for each run."""
 
     def __init__(self, plant_fmu: str, controller_fmu: str):
-        from .slave import Slave
+        from .fmu import Slave
         self.plant = Slave(plant_fmu, "plant")
         try:
             self.ctrl = Slave(controller_fmu, "controller")
@@ -100,8 +100,8 @@ class Pair:
                 pass
 
     def _initialise(self, slave, values: dict, stop: float) -> None:
-        slave.messages.clear()
-        fmu = slave.fmu
+        slave.log.clear()
+        fmu = slave
         fmu.reset()
         fmu.setupExperiment(startTime=0.0, stopTime=stop)
         fmu.enterInitializationMode()
@@ -127,8 +127,8 @@ class Pair:
         u = np.empty(n + 1)
         ip = 1 if position_output == "q_meas" else 0
         p_out, p_in, c_in, c_out = self.plant_out, self.plant_in, self.ctrl_in, self.ctrl_out
-        cdo, pdo = self.ctrl.fmu.fmi2DoStep, self.plant.fmu.fmi2DoStep
-        cc, pc = self.ctrl.fmu.component, self.plant.fmu.component
+        cdo, pdo = self.ctrl.fmi2DoStep, self.plant.fmi2DoStep
+        cc, pc = self.ctrl.component, self.plant.component
         for k in range(n + 1):
             if k in at:
                 for name, value in at[k]:
