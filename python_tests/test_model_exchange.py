@@ -91,8 +91,17 @@ def test_controller_declares_no_model_exchange():
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_cvode_agrees_with_co_simulation(version, case, profile):
     """CVode (BDF, rtol 1e-10, atol 1e-10 * nominals) over ME against the FMU's own CS steps,
-    20 s through stick, slip and reversals: max |dq| <= 3e-7 rad (measured 0.6e-7 .. 1.9e-7).
-    The gap is CVode's global error: it falls ten-fold per decade of rtol (next test)."""
+    20 s through stick, slip and reversals: max |dq| <= 3e-7 rad (measured 0.57e-7 .. 1.9e-7).
+
+    The gap is CVode's own global error, measured against scipy Radau (rtol 1e-12, restarted per
+    step, python_tests/me_error_budget.py): CS is within 5e-12 .. 2.7e-11 rad of that reference,
+    ME's distance to it equals the ME-CS gap to 3 digits. Not the cause, measured: the input
+    (every derivative evaluation of CVode's call over [t_k, t_k+1) sees u[k] bit for bit,
+    test_cvode_sees_the_held_input), the |qdot| kink (an event indicator qdot, so that CVode stops
+    and restarts at every reversal, moves q by <= 1.3e-12 rad), the nominals (they are the states'
+    magnitudes: max |z| = 1.25e-3 = T_s/sigma0, qdot_s; z nominal 1e-5 or q nominal 0.1 change
+    the gap by < 30 %, only atol -> 0 on all three states gets 0.9e-7 on the paper two-tone
+    profile). The gap falls ten-fold per decade of rtol (next test)."""
     params, scale = CASES[case]
     u = scale * PROFILES[profile]
     q_cs = run_cs(params, u)
@@ -103,15 +112,54 @@ def test_cvode_agrees_with_co_simulation(version, case, profile):
     assert gap <= 3e-7
 
 
-def test_cvode_converges_to_co_simulation(version):
-    """At rtol 1e-11 the two agree within 1e-7 rad (measured 1.1e-8 in FMI 2)."""
+@pytest.mark.parametrize("profile", sorted(PROFILES))
+def test_cvode_converges_to_co_simulation(version, profile):
+    """At rtol 1e-11 the two agree within 1e-7 rad (measured 5.7e-9 sine, 1.1e-8 two-tone)."""
     params, scale = CASES["paper"]
-    u = scale * PROFILES["two-tone"]
+    u = scale * PROFILES[profile]
     q_cs = run_cs(params, u)
     k, q_me = run_me(version, params, u, 1e-11)
     gap = np.max(np.abs(q_me - q_cs[k]))
-    print(f"{version} paper two-tone rtol 1e-11: max |q_ME - q_CS| = {gap:.3e} rad")
+    print(f"{version} paper {profile} rtol 1e-11: max |q_ME - q_CS| = {gap:.3e} rad")
     assert gap <= 1e-7
+
+
+def test_cvode_sees_the_held_input(version, monkeypatch):
+    """Every derivative evaluation inside fmpy's CVode call over [t_k, t_k+1) sees exactly u[k],
+    the value CS holds over that step (not an interpolation between samples): the input is no
+    part of the ME-CS gap. Checked on the first 2 s (500 steps) of the sine profile."""
+    from fmpy import sundials
+    from fmpy.fmi2 import FMU2Model as Model2
+
+    stop = 2.0
+    u = PROFILES["sin0.1Hz"]
+    vr_u = next(v.valueReference for v in read_model_description(str(PATHS[version])).modelVariables if v.name == "u")
+    current = {"k": None}
+    seen = []
+    step = sundials.CVodeSolver.step
+
+    def recording_step(self, t, t_next):
+        current["k"] = int(np.ceil(t_next / H_STEP - 1e-6)) - 1  # the interval this call integrates
+        return step(self, t, t_next)
+
+    if version == "fmi2":
+        cls, name, read = Model2, "getDerivatives", lambda fmu: fmu.getReal([vr_u])[0]
+    else:
+        cls, name, read = FMU3Model, "getContinuousStateDerivatives", lambda fmu: fmu.getFloat64([vr_u])[0]
+    original = getattr(cls, name)
+
+    def recording_derivatives(self, dx, nx):
+        seen.append((current["k"], read(self)))
+        return original(self, dx, nx)
+
+    monkeypatch.setattr(sundials.CVodeSolver, "step", recording_step)
+    monkeypatch.setattr(cls, name, recording_derivatives)
+    simulate_fmu(str(PATHS[version]), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10,
+                 stop_time=stop, output_interval=H_STEP, input=held_input(u), output=["q"], record_events=False)
+    k = np.array([s[0] for s in seen])
+    values = np.array([s[1] for s in seen])
+    assert len(seen) > 1000 and set(k) == set(range(int(round(stop / H_STEP))))
+    assert np.array_equal(values, u[k])  # bit for bit
 
 
 # --- one ME instance, driven by hand -----------------------------------------------------------
