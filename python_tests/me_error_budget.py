@@ -32,6 +32,14 @@ PROFILES = {
 CASES = {"paper": (PAPER, 1.0), "case2-torque-x2": (CASE2, 2.0)}
 
 
+class HeldInput:
+    """fmpy's root function applies the input before it evaluates the indicators; here the held
+    torque is set by the loop itself."""
+
+    def apply(self, *_args, **_kwargs):
+        pass
+
+
 def nominals_of(params):
     """The FMU's nominals: the CS error scale [1 rad, qdot_s, T_s/sigma0]."""
     return [1.0, params["qdot_s"], params["T_s"] / params["sigma0"]]
@@ -64,7 +72,7 @@ def cvode(params, u, rtol, nominal=None, event=False, start_from=None):
             ptr[i] = nominal[i]
 
     solver = CVodeSolver(nx=3, nz=1 if event else 0, get_x=copy_in, set_x=copy_out, get_dx=derivatives,
-                         get_z=indicators, get_nominals=nominals, set_time=lambda t: None, input=None,
+                         get_z=indicators, get_nominals=nominals, set_time=lambda t: None, input=HeldInput(),
                          startTime=0.0, maxStep=20.0 / 50, relativeTolerance=rtol)
     out = np.empty((N + 1, 3))
     out[0] = s["x"]
