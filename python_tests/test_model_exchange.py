@@ -129,6 +129,7 @@ def test_cvode_sees_the_held_input(version, monkeypatch):
     part of the ME-CS gap. Checked on the first 2 s (500 steps) of the sine profile."""
     from fmpy import sundials
     from fmpy.fmi2 import FMU2Model as Model2
+    from fmpy.fmi3 import FMU3Model as Model3
 
     stop = 2.0
     u = PROFILES["sin0.1Hz"]
@@ -144,7 +145,7 @@ def test_cvode_sees_the_held_input(version, monkeypatch):
     if version == "fmi2":
         cls, name, read = Model2, "getDerivatives", lambda fmu: fmu.getReal([vr_u])[0]
     else:
-        cls, name, read = FMU3Model, "getContinuousStateDerivatives", lambda fmu: fmu.getFloat64([vr_u])[0]
+        cls, name, read = Model3, "getContinuousStateDerivatives", lambda fmu: fmu.getFloat64([vr_u])[0]
     original = getattr(cls, name)
 
     def recording_derivatives(self, dx, nx):
