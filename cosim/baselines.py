@@ -50,3 +50,31 @@ def write_baselines_csv(path, paper_runs: list, baseline_runs: list):
         for r in sorted(paper_runs + baseline_runs, key=lambda r: (r.case, r.mode)):
             w.writerow([r.case, r.mode, S.ALL_MODES[r.mode]] + [repr(r.metrics[k]) for k in keys] + [repr(r.wall)])
     return path
+
+
+def baselines_figure(paper_runs: list, baseline_runs: list, path):
+    """RMS e per mode, case 1 and case 2 side by side (log scale), each bar labelled with the
+    mode's RMS u: accuracy at the effort it costs."""
+    from pathlib import Path
+    from . import figures as F  # matplotlib only when figures are drawn
+    plt = F.plt
+    runs = {(r.case, r.mode): r.metrics for r in paper_runs + baseline_runs}
+    modes = sorted({m for _, m in runs})
+    fig, ax = plt.subplots(figsize=(8, 4))
+    width = 0.38
+    for offset, case in ((-width / 2, 1), (width / 2, 2)):
+        xs = [i + offset for i, m in enumerate(modes) if (case, m) in runs]
+        values = [runs[(case, m)]["rms_e"] for m in modes if (case, m) in runs]
+        ax.bar(xs, values, width, label=f"case {case}")
+    ax.set_yscale("log")
+    ax.set_xticks(range(len(modes)), [S.ALL_MODES[m] for m in modes])
+    ax.set_ylabel("RMS e [rad], whole run")
+    ax.set_title("Paper's modes and the baselines at the same effort (RMS u 0.10 / 0.20 N.m)")
+    ax.grid(True, axis="y", which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

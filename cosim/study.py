@@ -481,6 +481,8 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
             if kept:
                 figs.append(SN.sensing_figure(kept, 40_000, out / "figures" / "sensing_case1_abs_error_log.png", ideal,
                                               sensing_runs.get((1, 1, 40_000, 2))))
+        if baseline_runs:
+            figs.append(B.baselines_figure(paper_runs, baseline_runs, out / "figures" / "baselines_rms_e.png"))
         if identified is not None:
             figs += identification_figures(identified, out / "figures")
         timing["figures"] = time.perf_counter() - t0

@@ -22,7 +22,7 @@ from cosim.fmu import (DISCARD, ERROR, FATAL, OK, STATUS_NAMES, WARNING, Archive
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_PATH = ROOT / "dist" / "LuGreBallScrew.fmu"
 COMMITTED_XML = ROOT / "modelDescription" / "LuGreBallScrew.xml"
-BUILD_HINT = "build it with: cd /work/main && cargo run --release --bin package"
+BUILD_HINT = "build it with `cargo run --release --bin package` in the checkout"
 
 FMU_NAMES = ("LuGreBallScrew", "FrictionController")
 CTRL_PATH = ROOT / "dist" / "FrictionController.fmu"

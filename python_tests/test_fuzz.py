@@ -31,7 +31,7 @@ def fuzz_runs(tmp_path_factory):
     for ident in fmi.MODELS.values():
         for archive in (fmi.DIST / f"{ident}.fmu", fmi.DIST / "fmi3" / f"{ident}.fmu"):
             if not archive.is_file():
-                pytest.fail(f"{archive} missing: cd /work/main && cargo run --release --bin package", pytrace=False)
+                pytest.fail(f"{archive} missing: build it with `cargo run --release --bin package` in the checkout", pytrace=False)
     root = fmi.extract_all(tmp_path_factory.mktemp("fuzz_fmus"))
     per_shard = max(1, SEQUENCES // len(SHARDS))
     per_shard3 = max(1, SEQUENCES3 // len(SHARDS3))

@@ -31,7 +31,7 @@ def fmu_root(tmp_path_factory):
     for ident in fmi.MODELS.values():
         for archive in (fmi.DIST / f"{ident}.fmu", fmi.DIST / "fmi3" / f"{ident}.fmu"):
             if not archive.is_file():
-                pytest.fail(f"{archive} missing: cd /work/main && cargo run --release --bin package", pytrace=False)
+                pytest.fail(f"{archive} missing: build it with `cargo run --release --bin package` in the checkout", pytrace=False)
     return fmi.extract_all(tmp_path_factory.mktemp("hostile_fmus"))
 
 
