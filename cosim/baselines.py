@@ -60,7 +60,7 @@ def baselines_figure(paper_runs: list, baseline_runs: list, path):
     plt = F.plt
     runs = {(r.case, r.mode): r.metrics for r in paper_runs + baseline_runs}
     modes = sorted({m for _, m in runs})
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = plt.subplots(figsize=(9, 5))
     width = 0.38
     for offset, case in ((-width / 2, 1), (width / 2, 2)):
         xs = [i + offset for i, m in enumerate(modes) if (case, m) in runs]
@@ -75,6 +75,6 @@ def baselines_figure(paper_runs: list, baseline_runs: list, path):
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=F.DPI)
     plt.close(fig)
     return path

@@ -17,7 +17,8 @@ from cosim.loop import DIST, ROOT
 def test_metadata_declares_the_real_dependencies_and_one_version():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     names = {d.split(">")[0].split("=")[0].strip().lower() for d in project["dependencies"]}
-    assert names == {"fmpy", "numpy", "matplotlib"}
+    # scipy: the identification's least squares (python -m cosim identify, the study's row).
+    assert names == {"fmpy", "numpy", "matplotlib", "scipy"}
     assert {"test", "sweep"} <= set(project["optional-dependencies"])
     assert project["dynamic"] == ["version"]
     assert importlib.metadata.version("cosim") == cosim.__version__

@@ -261,7 +261,7 @@ EXPECTED_FIGURES = ["fig06_case1_smc_tracking", "fig07_case1_sob_tracking", "fig
                     "fig09_case1_sob_rfnr_tracking", "fig10_case1_sob_rfnr_z", "fig11_case1_sob_rfnr_errors",
                     "fig12_case2_sob_z", "fig13_case2_sob_rfnr_z", "fig14_case2_sob_vs_sob_rfnr_errors",
                     "fig15_case2_control_input", "compare_case1_abs_error_log", "compare_case2_abs_error_log",
-                    "masters_case2_abs_error_log", "sensing_case1_abs_error_log"]
+                    "masters_case2_abs_error_log", "sensing_case1_abs_error_log", "baselines_rms_e"]
 
 
 def assert_readable_png(path):
