@@ -124,7 +124,7 @@ pub const DEFAULT_DOB_BANDWIDTH: f64 = 200.0;
 /// the bandwidth whose derivative gain is the SMC's beta = 60, w = 87.74 rad/s, rounded.
 pub const DEFAULT_PID: PidGains = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
 /// Defaults of `map_velocity_range`, `map_rate`, `map_leakage`.
-pub const DEFAULT_MAP: FrictionMapConfig = FrictionMapConfig { velocity_range: 0.075, rate: 100.0, leakage: 1.0 };
+pub const DEFAULT_MAP: FrictionMapConfig = FrictionMapConfig { velocity_range: 0.075, rate: 50.0, leakage: 2.0 };
 
 impl ControllerParams {
     /// The RFNN learning rates per second (`rfnn_lr_*`).
@@ -310,7 +310,7 @@ impl FrictionController {
             rfnn,
             disturbance_observer: DisturbanceObserver::new(&params.nominal, params.sample_period, params.dob_bandwidth),
             pid: Pid::default(),
-            map: FrictionMap::new(params.map),
+            map: FrictionMap::new(params.map, &params.nominal.friction, params.sample_period),
             velocity: VelocityEstimator::new(
                 VelocitySource::try_from(params.velocity_source)?,
                 &params.nominal,
@@ -365,6 +365,10 @@ impl FrictionController {
     /// and output weights, to see how much the learning law of eqs. 29-33 moved them).
     pub fn rfnn(&self) -> &Rfnn {
         &self.rfnn
+    }
+    /// The friction map of mode 5 (read-only).
+    pub fn friction_map(&self) -> &FrictionMap {
+        &self.map
     }
     /// Integral of e at the current sample (rad.s).
     pub fn error_integral(&self) -> f64 {
@@ -586,6 +590,7 @@ impl FrictionController {
                 if integration_allowed(applied_unsaturated, u_max, out.u_hat) {
                     self.map.learn(&point, out.u_hat, h);
                 }
+                self.map.follow(&point);
             }
             _ => {}
         }
