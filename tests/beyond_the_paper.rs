@@ -53,11 +53,11 @@ fn baselines_and_the_learned_map_against_the_paper_modes() {
         for m in 1..6 {
             assert!((get(c, m)[2] / get(c, 0)[2] - 1.0).abs() < 0.02, "case {c} mode {m}: RMS u {}", get(c, m)[2]);
         }
-        // The baselines never chatter; the map's table switches make steps below 0.1 N.m.
-        for m in [3, 4] {
+        // The baselines and the map never chatter (the map's tables switch at qdot_d = 0, where
+        // both are near 0; tests/friction_map.rs).
+        for m in [3, 4, 5] {
             assert!(get(c, m)[3] <= 0.05, "case {c} mode {m}: max du {}", get(c, m)[3]);
         }
-        assert!(get(c, 5)[3] <= 0.1, "case {c} mode 5: max du {}", get(c, 5)[3]);
         // Both baselines are far better than plain SMC, with no friction model.
         for m in [3, 4] {
             assert!(get(c, 0)[0] / get(c, m)[0] > 50.0, "case {c} mode {m}: {}", get(c, m)[0]);
@@ -67,7 +67,8 @@ fn baselines_and_the_learned_map_against_the_paper_modes() {
     // derivative gain, beats SOB+RFNR in case 2, and the DOB is close to it.
     assert!(get(2, 4)[1] < 0.5 * get(2, 2)[1], "PID {} vs SOB+RFNR {}", get(2, 4)[1], get(2, 2)[1]);
     assert!(get(2, 3)[1] < 2.0 * get(2, 2)[1]);
-    // The learned map: case 1 within 2x of SOB+RFNR; case 2 over 20-40 s more than 3x better.
+    // The learned map: case 1 within 2x of SOB+RFNR; case 2 over 20-40 s more than 3x better
+    // (tests/friction_map.rs has the targets of issue 11).
     assert!(get(1, 5)[0] <= 2.0 * get(1, 2)[0], "case 1: {} vs {}", get(1, 5)[0], get(1, 2)[0]);
     assert!(get(2, 5)[1] < get(2, 2)[1] / 3.0, "case 2: {} vs {}", get(2, 5)[1], get(2, 2)[1]);
 }
