@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{187452d5-c689-ae79-6323-57740487539f}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{1e1cd065-9e2f-be12-a695-3dc0c6b2541f}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -224,19 +224,19 @@
       <Real unit="rad/s" start="0.075"/>
     </ScalarVariable>
     <!-- index 45 -->
-    <ScalarVariable name="map_rate" valueReference="44" causality="parameter" variability="fixed" initial="exact" description="Mode 5: learning rate of the friction map from U_hat (&gt;= 0)">
-      <Real unit="1/s" start="100.0"/>
+    <ScalarVariable name="map_rate" valueReference="44" causality="parameter" variability="fixed" initial="exact" description="Mode 5: learning rate from U_hat of the friction map&apos;s nodes and of its scale of the nominal friction along the desired motion (&gt;= 0)">
+      <Real unit="1/s" start="50.0"/>
     </ScalarVariable>
     <!-- index 46 -->
-    <ScalarVariable name="map_leakage" valueReference="45" causality="parameter" variability="fixed" initial="exact" description="Mode 5: leakage of the friction map&apos;s weights (&gt;= 0)">
-      <Real unit="1/s" start="1.0"/>
+    <ScalarVariable name="map_leakage" valueReference="45" causality="parameter" variability="fixed" initial="exact" description="Mode 5: leakage of the friction map&apos;s nodes, and of its scale below the first node&apos;s speed (&gt;= 0)">
+      <Real unit="1/s" start="2.0"/>
     </ScalarVariable>
     <!-- index 47 -->
     <ScalarVariable name="T_dob" valueReference="46" causality="output" variability="discrete" initial="calculated" description="Mode 3: disturbance observer estimate of every torque the nominal rigid body misses">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 48 -->
-    <ScalarVariable name="T_map" valueReference="47" causality="output" variability="discrete" initial="calculated" description="Mode 5: learned friction map F_map(qdot_d)">
+    <ScalarVariable name="T_map" valueReference="47" causality="output" variability="discrete" initial="calculated" description="Mode 5: learned friction map F_dir(qdot_d) + theta*T_nom, T_nom the nominal LuGre friction along the desired motion">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 49 -->

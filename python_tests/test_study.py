@@ -441,9 +441,9 @@ def test_full_study_baselines_beside_the_paper_at_the_same_effort(full_study):
     paper = {(r.case, r.mode): r.metrics for r in result["runs"] if (r.master, r.delay) == ("gauss-seidel", 0)}
     for (case, mode), m in base.items():
         assert abs(m["rms_u"] / paper[(case, 2)]["rms_u"] - 1) <= 0.02, (case, mode)
-        # No chattering (that is ~6 N.m); the map's switch between its accelerating and
-        # decelerating tables at peak speed steps u by up to 0.1 N.m while it learns.
-        assert m["peak_du_after_1s"] <= (0.15 if mode == 5 else 0.05), (case, mode)
+        # No chattering (that is ~6 N.m); the map's tables switch at qdot_d = 0, where both are
+        # near 0, so it is as smooth as the baselines.
+        assert m["peak_du_after_1s"] <= 0.05, (case, mode)
     assert paper[(1, 2)]["rms_e"] * 4 <= base[(1, 4)]["rms_e"]  # case 1: SOB+RFNR beats the PID
     assert base[(2, 4)]["rms_e"] * 3 <= paper[(2, 2)]["rms_e"]  # case 2: the PID beats SOB+RFNR
     assert base[(1, 5)]["rms_e"] <= 2 * paper[(1, 2)]["rms_e"]

@@ -107,14 +107,14 @@ crate::declare_variables! {
         .description("Mode 4: derivative gain (>= 0)");
     map_velocity_range: Real, Parameter, Fixed => .unit("rad/s").start(0.075)
         .description("Mode 5: desired speed of the friction map's last node (> 0)");
-    map_rate: Real, Parameter, Fixed => .unit("1/s").start(100.0)
-        .description("Mode 5: learning rate of the friction map from U_hat (>= 0)");
-    map_leakage: Real, Parameter, Fixed => .unit("1/s").start(1.0)
-        .description("Mode 5: leakage of the friction map's weights (>= 0)");
+    map_rate: Real, Parameter, Fixed => .unit("1/s").start(50.0)
+        .description("Mode 5: learning rate from U_hat of the friction map's nodes and of its scale of the nominal friction along the desired motion (>= 0)");
+    map_leakage: Real, Parameter, Fixed => .unit("1/s").start(2.0)
+        .description("Mode 5: leakage of the friction map's nodes, and of its scale below the first node's speed (>= 0)");
     T_dob: Real, Output, Discrete => .unit("N.m").depends_on(TRACKING_INPUTS)
         .description("Mode 3: disturbance observer estimate of every torque the nominal rigid body misses");
     T_map: Real, Output, Discrete => .unit("N.m").depends_on(&["qdot_ref", "qddot_ref"])
-        .description("Mode 5: learned friction map F_map(qdot_d)");
+        .description("Mode 5: learned friction map F_dir(qdot_d) + theta*T_nom, T_nom the nominal LuGre friction along the desired motion");
     velocity_source: Integer, Parameter, Fixed => .start(0.0).min(0.0).max(2.0)
         .description("Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the mode's friction estimate, corrected by the q input. With 1 and 2 the qdot input is ignored");
     velocity_observer_bandwidth: Real, Parameter, Fixed => .unit("rad/s").start(50.0)
