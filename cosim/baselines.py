@@ -5,6 +5,9 @@ the same effort budget (docs/study.md, "Beyond the paper")."""
 
 from __future__ import annotations
 
+import csv
+from pathlib import Path
+
 from . import study as S
 
 BASELINE_MODES = (3, 4, 5)
@@ -40,8 +43,6 @@ def baselines_markdown(paper_runs: list, baseline_runs: list, stop: float) -> st
 
 
 def write_baselines_csv(path, paper_runs: list, baseline_runs: list):
-    import csv
-    from pathlib import Path
     path = Path(path)
     keys = ["rms_e", "rms_e_last", "rms_u", "peak_du_after_1s"]
     with open(path, "w", newline="") as f:
@@ -55,7 +56,6 @@ def write_baselines_csv(path, paper_runs: list, baseline_runs: list):
 def baselines_figure(paper_runs: list, baseline_runs: list, path):
     """RMS e per mode, case 1 and case 2 side by side (log scale), each bar labelled with the
     mode's RMS u: accuracy at the effort it costs."""
-    from pathlib import Path
     from . import figures as F  # matplotlib only when figures are drawn
     plt = F.plt
     runs = {(r.case, r.mode): r.metrics for r in paper_runs + baseline_runs}

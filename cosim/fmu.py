@@ -181,18 +181,17 @@ class Instance:
             raise KeyError(f"{self.archive.md.modelName} has no variable {name!r}") from None
 
     def set(self, name: str, value) -> None:
-        """Sets one variable by name, as its declared type (Integer / Int32, else Real / Float64)."""
+        """Sets one variable by name, as its declared type (Integer / Int32, else Real / Float64),
+        through fmpy's set<Type> of this version (setReal, setFloat64, ...)."""
         v = self._variable(name)
-        if v.type == self._INTEGER:
-            self._set_integer([v.valueReference], [int(value)])
-        else:
-            self._set_real([v.valueReference], [float(value)])
+        integer = v.type == self._INTEGER
+        setter = getattr(self, "set" + (self._INTEGER if integer else self._REAL))
+        setter([v.valueReference], [int(value) if integer else float(value)])
 
     def get(self, name: str):
         v = self._variable(name)
-        if v.type == self._INTEGER:
-            return self._get_integer([v.valueReference])[0]
-        return self._get_real([v.valueReference])[0]
+        getter = getattr(self, "get" + (self._INTEGER if v.type == self._INTEGER else self._REAL))
+        return getter([v.valueReference])[0]
 
     def set_values(self, values: dict) -> None:
         """Sets variables by name, one call each, in the given order."""
@@ -230,18 +229,6 @@ class Instance:
 
 class _FMI2(Instance):
     _REAL, _INTEGER = "Real", "Integer"
-
-    def _set_real(self, vrs, values):
-        self.setReal(vrs, values)
-
-    def _get_real(self, vrs):
-        return self.getReal(vrs)
-
-    def _set_integer(self, vrs, values):
-        self.setInteger(vrs, values)
-
-    def _get_integer(self, vrs):
-        return self.getInteger(vrs)
 
     def _instantiate(self, logging, options):
         self.instantiate(callbacks=self.log.fmi2_callbacks(), loggingOn=logging, **options)
@@ -283,18 +270,6 @@ class _FMI2(Instance):
 
 class _FMI3(Instance):
     _REAL, _INTEGER = "Float64", "Int32"
-
-    def _set_real(self, vrs, values):
-        self.setFloat64(vrs, values)
-
-    def _get_real(self, vrs):
-        return self.getFloat64(vrs)
-
-    def _set_integer(self, vrs, values):
-        self.setInt32(vrs, values)
-
-    def _get_integer(self, vrs):
-        return self.getInt32(vrs)
 
     def _instantiate(self, logging, options):
         self.instantiate(loggingOn=logging, logMessage=self.log.fmi3_callback(self.instanceName), **options)

@@ -83,41 +83,12 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
             steps = np.full(n, step)
         else:
             steps = np.diff(points)
-        n = len(points) - 1
         slaves = {"plant": plant, "ctrl": ctrl}
-        changes_at = _changes_by_step(changes or {}, points, slaves)
-        applied = []
-        plant_out = plant.reals(plant_outputs)
-        ctrl_out = ctrl.reals(controller_outputs)
-        ctrl_in = ctrl.reals(["q", "qdot"])
-        plant_in = plant.reals(["u"])
-        iq, iqd = plant_outputs.index(position_output), plant_outputs.index("qdot")
-        iu = controller_outputs.index("u")
-        traces = np.empty((n + 1, 1 + len(plant_outputs) + len(controller_outputs)))
-        for k in range(n + 1):
-            t = float(points[k])
-            if k in changes_at:
-                applied += _apply_changes(changes_at[k], slaves, t)
-            y = plant_out.read()
-            if scheme == "gauss-seidel":
-                ctrl_in.write((y[iq], y[iqd]))
-                c = ctrl_out.read()
-            else:
-                c = ctrl_out.read()
-                ctrl_in.write((y[iq], y[iqd]))
-            plant_in.write((c[iu],))
-            traces[k, 0] = t
-            traces[k, 1:1 + len(plant_outputs)] = y
-            traces[k, 1 + len(plant_outputs):] = c
-            if k < n:
-                h = float(steps[k])
-                ctrl.fmi2DoStep(ctrl.component, t, h, 1)
-                plant.fmi2DoStep(plant.component, t, h, 1)
-        result = {"time": traces[:, 0]}
-        for i, name in enumerate(plant_outputs):
-            result[f"plant.{name}"] = traces[:, 1 + i]
-        for i, name in enumerate(controller_outputs):
-            result[f"ctrl.{name}"] = traces[:, 1 + len(plant_outputs) + i]
+        changes_at = changes_by_step(changes or {}, points, slaves)
+        traces, applied = exchange(plant, ctrl, points, steps, scheme, plant_outputs, controller_outputs,
+                                   position_output, changes_at)
+        result = {"time": np.asarray(points, dtype=float)}
+        result.update(traces)
         result["messages"] = plant.messages + ctrl.messages
         if changes is not None:
             result["changes"] = applied
@@ -125,6 +96,51 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
     finally:
         plant.free()
         ctrl.free()
+
+
+def exchange(plant, ctrl, points, steps, scheme: str = "gauss-seidel", plant_outputs=PLANT_OUTPUTS,
+             controller_outputs=CONTROLLER_OUTPUTS, position_output: str = "q",
+             changes_at: dict | None = None):
+    """The master's loop over initialized instances (closed_loop's, and the sweep's on its
+    reused pair): at each of the communication `points` the changes due, the exchange of
+    `scheme`, then both step by `steps[k]` (a fixed-step master passes h itself, not the
+    difference of its points). Returns ({"plant.q": ..., "ctrl.u": ...}, the changes applied)."""
+    times, steps = np.asarray(points, dtype=float).tolist(), np.asarray(steps, dtype=float).tolist()
+    n = len(times) - 1
+    slaves = {"plant": plant, "ctrl": ctrl}
+    changes_at = changes_at or {}
+    applied = []
+    plant_out = plant.reals(plant_outputs)
+    ctrl_out = ctrl.reals(controller_outputs)
+    ctrl_in = ctrl.reals(["q", "qdot"])
+    plant_in = plant.reals(["u"])
+    iq, iqd = plant_outputs.index(position_output), plant_outputs.index("qdot")
+    iu = controller_outputs.index("u")
+    traces = np.empty((n + 1, len(plant_outputs) + len(controller_outputs)))
+    # numpy views of the buffers the reads fill: a row is recorded by one copy of each.
+    y_row, c_row = np.ctypeslib.as_array(plant_out.values), np.ctypeslib.as_array(ctrl_out.values)
+    ctrl_step, plant_step = ctrl.fmi2DoStep, plant.fmi2DoStep
+    for k in range(n + 1):
+        t = times[k]
+        if k in changes_at:
+            applied += _apply_changes(changes_at[k], slaves, t)
+        y = plant_out.read()
+        if scheme == "gauss-seidel":
+            ctrl_in.write((y[iq], y[iqd]))
+            c = ctrl_out.read()
+        else:
+            c = ctrl_out.read()
+            ctrl_in.write((y[iq], y[iqd]))
+        plant_in.write((c[iu],))
+        traces[k, :len(plant_outputs)] = y_row
+        traces[k, len(plant_outputs):] = c_row
+        if k < n:
+            h = steps[k]
+            ctrl_step(ctrl.component, t, h, 1)
+            plant_step(plant.component, t, h, 1)
+    result = {f"plant.{name}": traces[:, i] for i, name in enumerate(plant_outputs)}
+    result.update({f"ctrl.{name}": traces[:, len(plant_outputs) + i] for i, name in enumerate(controller_outputs)})
+    return result, applied
 
 
 class ChangeRefused(ValueError):
@@ -140,7 +156,7 @@ def _split_name(qualified: str, slaves: dict):
     return prefix, name
 
 
-def _changes_by_step(changes: dict, points, slaves: dict) -> dict:
+def changes_by_step(changes: dict, points, slaves: dict) -> dict:
     """{step index k: {"plant": {name: value}, ...}} for the first points[k] >= each time
     (the same rounding slack as metrics.window); names checked before the run starts."""
     by_step: dict = {}

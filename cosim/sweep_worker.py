@@ -26,6 +26,7 @@ import numpy as np
 
 from fmpy.fmi1 import FMICallException
 
+from .loop import changes_by_step, exchange
 from .metrics import peak, peak_du_after, rms
 
 _SHIPPED: dict = {}          # sha256 -> local path of an FMU shipped by ShipFMUs (this process)
@@ -86,10 +87,6 @@ class Pair:
         except BaseException:
             self.plant.free()
             raise
-        self.plant_out = self.plant.reals(["q", "q_meas", "qdot"])
-        self.plant_in = self.plant.reals(["u"])
-        self.ctrl_in = self.ctrl.reals(["q", "qdot"])
-        self.ctrl_out = self.ctrl.reals(["u", "q_d"])
         self.runs = 0
 
     def free(self) -> None:
@@ -101,49 +98,30 @@ class Pair:
 
     def _initialise(self, slave, values: dict, stop: float) -> None:
         slave.log.clear()
-        fmu = slave
-        fmu.reset()
-        fmu.setupExperiment(startTime=0.0, stopTime=stop)
-        fmu.enterInitializationMode()
-        for name, value in values.items():
-            slave.set(name, value)
-        fmu.exitInitializationMode()
+        slave.reset()
+        slave.setupExperiment(startTime=0.0, stopTime=stop)
+        slave.enterInitializationMode()
+        slave.set_values(values)
+        slave.exitInitializationMode()
 
     def run(self, mode: int, plant_values: dict, ctrl_values: dict, stop: float, step: float,
             steps=(), position_output: str = "q_meas", du_chatter: float = 1.0):
-        """One closed loop 0..stop at `step`; returns (traces e, u, time) as numpy arrays.
-        `steps`: [(time, "plant.NAME", value)] set on the plant's input at the first t_k >= time."""
+        """One closed loop 0..stop at `step` (cosim.loop.exchange, Gauss-Seidel); returns
+        (time, e, u) as numpy arrays. `steps`: [(time, "plant.NAME", value)] set on the plant's
+        input at the first t_k >= time (none after the last point)."""
         self.runs += 1
         self._initialise(self.plant, plant_values, stop)
         self._initialise(self.ctrl, {"mode": mode, **ctrl_values}, stop)
         n = int(np.floor(stop / step + 1e-9))
         points = np.arange(n + 1) * step
-        at = {}
+        changes: dict = {}
         for when, name, value in steps:
-            later = np.flatnonzero(points >= when - 1e-9 * max(1.0, abs(when)))
-            if later.size:
-                at.setdefault(int(later[0]), []).append((name.split(".", 1)[1], value))
-        e = np.empty(n + 1)
-        u = np.empty(n + 1)
-        ip = 1 if position_output == "q_meas" else 0
-        p_out, p_in, c_in, c_out = self.plant_out, self.plant_in, self.ctrl_in, self.ctrl_out
-        cdo, pdo = self.ctrl.fmi2DoStep, self.plant.fmi2DoStep
-        cc, pc = self.ctrl.component, self.plant.component
-        for k in range(n + 1):
-            if k in at:
-                for name, value in at[k]:
-                    self.plant.set(name, value)
-            y = p_out.read()
-            c_in.write((y[ip], y[2]))
-            c = c_out.read()
-            p_in.write((c[0],))
-            e[k] = c[1] - y[0]
-            u[k] = c[0]
-            if k < n:
-                t = float(points[k])
-                cdo(cc, t, step, 1)
-                pdo(pc, t, step, 1)
-        return points, e, u
+            if when - 1e-9 * max(1.0, abs(when)) <= points[-1]:
+                changes.setdefault(when, {})[name] = value
+        slaves = {"plant": self.plant, "ctrl": self.ctrl}
+        traces, _ = exchange(self.plant, self.ctrl, points, np.full(n, step), "gauss-seidel", ["q", "q_meas", "qdot"], ["u", "q_d"],
+                             position_output, changes_by_step(changes, points, slaves))
+        return points, traces["ctrl.q_d"] - traces["plant.q"], traces["ctrl.u"]
 
     def messages(self, min_status: int = 1) -> list[str]:
         return [f"{who}: {text}" for who, s in (("plant", self.plant), ("ctrl", self.ctrl))

@@ -15,6 +15,17 @@ PAPER = dict(J=0.246, sigma0=86.4, sigma1=4.7, sigma2=0.05, T_c=0.088, T_s=0.11,
 # Case 2 of the paper: T_c, T_s, sigma0, sigma1, sigma2 doubled.
 CASE2 = dict(PAPER, **{k: 2.0 * PAPER[k] for k in ("T_c", "T_s", "sigma0", "sigma1", "sigma2")})
 
+# The stick-slip torque profiles of the Model Exchange checks (test_model_exchange.py and its
+# error budget, me_error_budget.py): 20 s at 4 ms, held per step; the cases scale the torque
+# with the friction.
+ME_STEP, ME_STEPS = 0.004, 5000
+_ME_TIME = np.arange(ME_STEPS) * ME_STEP
+ME_PROFILES = {
+    "sin0.1Hz": 0.15 * np.sin(2 * np.pi * 0.1 * _ME_TIME),
+    "two-tone": 0.12 * np.sin(2 * np.pi * 0.05 * _ME_TIME) + 0.03 * np.sin(2 * np.pi * 0.37 * _ME_TIME),
+}
+ME_CASES = {"paper": (PAPER, 1.0), "case2-torque-x2": (CASE2, 2.0)}
+
 # Canudas de Wit, Olsson, Astrom, Lischinsky (IEEE TAC 1995): stiff everywhere.
 CANUDAS = dict(J=1.0, sigma0=1e5, sigma1=math.sqrt(1e5), sigma2=0.4, T_c=1.0, T_s=1.5,
                qdot_s=0.001, stribeck_exponent=2.0)

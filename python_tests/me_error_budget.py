@@ -21,15 +21,8 @@ import numpy as np
 from fmpy.sundials import CVodeSolver
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lugre_reference import CASE2, PAPER, Plant, simulate_zoh  # noqa: E402
-
-H, N = 0.004, 5000
-T = np.arange(N) * H
-PROFILES = {
-    "sin0.1Hz": 0.15 * np.sin(2 * np.pi * 0.1 * T),
-    "two-tone": 0.12 * np.sin(2 * np.pi * 0.05 * T) + 0.03 * np.sin(2 * np.pi * 0.37 * T),
-}
-CASES = {"paper": (PAPER, 1.0), "case2-torque-x2": (CASE2, 2.0)}
+from lugre_reference import ME_CASES as CASES, ME_PROFILES as PROFILES, ME_STEP as H, ME_STEPS as N  # noqa: E402
+from lugre_reference import Plant, simulate_zoh  # noqa: E402
 
 
 class HeldInput:

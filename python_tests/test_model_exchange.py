@@ -16,16 +16,11 @@ from fmpy.validation import validate_fmu
 
 import fmu_helpers as H
 from cosim import fmu as F
-from lugre_reference import CASE2, PAPER
+from lugre_reference import PAPER
+from lugre_reference import ME_CASES as CASES, ME_PROFILES as PROFILES, ME_STEP as H_STEP, ME_STEPS as N_STEPS
 
 PATHS = {"fmi2": H.FMU_PATH, "fmi3": H.fmu3_path("LuGreBallScrew")}
-H_STEP, N_STEPS = 0.004, 5000
 T = np.arange(N_STEPS) * H_STEP
-PROFILES = {
-    "sin0.1Hz": 0.15 * np.sin(2 * np.pi * 0.1 * T),
-    "two-tone": 0.12 * np.sin(2 * np.pi * 0.05 * T) + 0.03 * np.sin(2 * np.pi * 0.37 * T),
-}
-CASES = {"paper": (PAPER, 1.0), "case2-torque-x2": (CASE2, 2.0)}
 
 
 @pytest.fixture(scope="module", params=sorted(PATHS))
