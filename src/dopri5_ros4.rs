@@ -9,21 +9,25 @@
 //!
 //! The choice is made per sub-step, from quantities at hand, so that nothing beyond
 //! [`StepMemory`] needs saving (a restored run is bit-identical):
-//! - at the start of each call, and after each ROS4 step, from the Jacobian at the current state:
-//!   ROS4 if `max_i |J_ii| * h_next > 2.5` (the diagonal carries the bristle rate -|qdot|/g and the
-//!   stick-phase damping; h_next the step about to be tried), DOPRI5 otherwise;
 //! - after each DOPRI5 step, from Hairer's estimate |h*lambda| ~ h*|k7 - k6|/|x1 - y6| (free): ROS4
-//!   for the next sub-step if it exceeds 3.25 at the next step.
+//!   for the next sub-step if it exceeds 3.25 at the next step. The verdict carries over to the
+//!   next call when the call ended with this step (`StepMemory::stiff_next`);
+//! - after each ROS4 step, and at the start of a call that has no such verdict (the first, or one
+//!   after a ROS4 step), from the Jacobian at the current state: ROS4 if `max_i |J_ii| * h_next >
+//!   2.5` (the diagonal carries the bristle rate -|qdot|/g and the stick-phase damping; h_next the
+//!   step about to be tried), DOPRI5 otherwise.
 //!
-//! Each call evaluates f and J together at its start (the plant shares one `exp` between them,
-//! so this costs about one evaluation); a DOPRI5 sub-step reuses its last stage (FSAL), a ROS4
-//! sub-step needs f and J at its start. The step-size controller is an I controller:
+//! A DOPRI5 sub-step reuses its last stage (FSAL), also across calls: a call that starts where the
+//! last one's DOPRI5 step ended gets f there from that stage
+//! ([`OdeSystem::derivative_from_earlier`]: the plant only re-adds the new torque, no `exp`);
+//! any other call evaluates f and J together at its start (the plant shares one `exp` between
+//! them); a ROS4 sub-step needs f and J at its start. The step-size controller is an I controller:
 //! `h_new = h*0.9*err^(-1/q)` with q = 5 after a DOPRI5 step and q = 4 after a ROS4 step
 //! (square roots only), the ratio clipped to [0.2, 5].
 
 use nalgebra::SMatrix;
 
-use crate::integrator::{all_finite, dopri5_step, starting_step, CallProgress, IntegrationError, OdeJacobian, StepMemory, StepStats};
+use crate::integrator::{all_finite, dopri5_step, starting_step, CallProgress, IntegrationError, OdeJacobian, OdeSystem, StepMemory, StepStats};
 use crate::rosenbrock::ros4_step;
 
 const SAFETY: f64 = 0.9;
@@ -50,6 +54,18 @@ pub struct Dopri5Ros4<const N: usize> {
     stats: StepStats,
     jacobian_evaluations: u64,
     stiff_steps: u64,
+    /// How the last call ended, when its last sub-step was DOPRI5 (else None).
+    carry: Option<Carry<N>>,
+}
+
+/// The end of a call's last DOPRI5 sub-step.
+#[derive(Clone, Copy, Debug)]
+struct Carry<const N: usize> {
+    /// Its verdict on the next sub-step (part of [`StepMemory`]).
+    stiff_next: bool,
+    /// The state it reached and f there (its FSAL stage), bit for bit; None after
+    /// [`set_memory`](Dopri5Ros4::set_memory), which restores the verdict only.
+    end: Option<([f64; N], [f64; N])>,
 }
 
 enum Trial<const N: usize> {
@@ -80,6 +96,7 @@ impl<const N: usize> Dopri5Ros4<N> {
             stats: StepStats::default(),
             jacobian_evaluations: 0,
             stiff_steps: 0,
+            carry: None,
         }
     }
 
@@ -96,6 +113,8 @@ impl<const N: usize> Dopri5Ros4<N> {
     pub fn set_scale(&mut self, scale: [f64; N]) -> Result<(), String> {
         check_scale(&scale)?;
         self.scale = scale;
+        // A new scale comes with a retuned system: nothing of the old one carries over.
+        self.carry = None;
         Ok(())
     }
 
@@ -132,12 +151,18 @@ impl<const N: usize> Dopri5Ros4<N> {
     pub fn reset(&mut self) {
         self.suggested_step = None;
         self.previous_error = 1e-4;
+        self.carry = None;
     }
 
     /// What carries over from one call to the next; with it restored, a continuation is
     /// bit-identical to an uninterrupted run (FMU state save/restore).
     pub fn memory(&self) -> StepMemory {
-        StepMemory { suggested_step: self.suggested_step, previous_error: self.previous_error, stats: self.stats }
+        StepMemory {
+            suggested_step: self.suggested_step,
+            previous_error: self.previous_error,
+            stats: self.stats,
+            stiff_next: self.carry.map(|c| c.stiff_next),
+        }
     }
 
     /// Restores [`memory`](Self::memory); refuses values the step controller could not have made.
@@ -153,6 +178,9 @@ impl<const N: usize> Dopri5Ros4<N> {
         self.suggested_step = memory.suggested_step;
         self.previous_error = memory.previous_error;
         self.stats = memory.stats;
+        // The restored verdict belongs to the state restored with it; f there is evaluated afresh
+        // (bit for bit what the carried stage would give).
+        self.carry = memory.stiff_next.map(|stiff_next| Carry { stiff_next, end: None });
         Ok(())
     }
 
@@ -164,14 +192,30 @@ impl<const N: usize> Dopri5Ros4<N> {
         };
 
         let mut state = *x;
-        // Fresh f (the inputs inside `system` may differ from the previous call) and J.
-        let (mut slope, mut jacobian) = self.evaluate_with_jacobian(system, &state)?;
-        let mut have_jacobian = true;
+        // f at the start under this call's inputs, and the method of the first sub-step: DOPRI5's
+        // verdict if the last call ended with a DOPRI5 step here, else from a fresh J.
+        let mut ending = None;
+        let (mut slope, mut jacobian, mut have_jacobian);
+        let verdict = match self.carry {
+            Some(Carry { stiff_next, end }) => {
+                slope = match end {
+                    Some((end_state, end_slope)) if same_bits(&end_state, &state) => system.derivative_from_earlier(&state, &end_slope),
+                    _ => self.evaluate(system, &state)?,
+                };
+                (jacobian, have_jacobian) = (SMatrix::zeros(), false);
+                Some(stiff_next)
+            }
+            None => {
+                (slope, jacobian) = self.evaluate_with_jacobian(system, &state)?;
+                have_jacobian = true;
+                None
+            }
+        };
         let mut proposed = match self.suggested_step {
             Some(step) => step,
             None => starting_step(system, &state, &slope, h, self.tolerance, &self.scale, &mut self.stats)?,
         };
-        let mut stiff = stiffness_of(&jacobian) * proposed.min(h) > STIFF_JACOBIAN_DIAGONAL;
+        let mut stiff = verdict.unwrap_or_else(|| stiffness_of(&jacobian) * proposed.min(h) > STIFF_JACOBIAN_DIAGONAL);
 
         let mut rejected_since_accept = false;
         loop {
@@ -218,6 +262,9 @@ impl<const N: usize> Dopri5Ros4<N> {
                         have_jacobian = false;
                         let ratio = next / step;
                         stiff = stiffness_squared * ratio * ratio > STIFF_DOPRI5_ESTIMATE * STIFF_DOPRI5_ESTIMATE;
+                        if is_last {
+                            ending = Some(Carry { stiff_next: stiff, end: Some((state, slope)) });
+                        }
                     }
                     Trial::Rosenbrock { new_x, .. } => state = new_x,
                     Trial::Failed => unreachable!("a failed trial has an infinite error"),
@@ -257,8 +304,24 @@ impl<const N: usize> Dopri5Ros4<N> {
         }
 
         self.suggested_step = Some(proposed);
+        self.carry = ending;
         *x = state;
         Ok(())
+    }
+
+    /// f at the end of the last call, if that is `x` and the call ended with a DOPRI5 step: its
+    /// FSAL stage, under that call's inputs (for [`OdeSystem::derivative_from_earlier`]).
+    pub fn carried_slope(&self, x: &[f64; N]) -> Option<&[f64; N]> {
+        match &self.carry {
+            Some(Carry { end: Some((end_state, end_slope)), .. }) if same_bits(end_state, x) => Some(end_slope),
+            _ => None,
+        }
+    }
+
+    fn evaluate<S: OdeSystem<N>>(&mut self, system: &S, x: &[f64; N]) -> Result<[f64; N], IntegrationError> {
+        self.stats.evaluations += 1;
+        let dx = system.derivative(x);
+        if all_finite(&dx) { Ok(dx) } else { Err(IntegrationError::NonFinite) }
     }
 
     fn evaluate_with_jacobian<S: OdeJacobian<N>>(
@@ -327,6 +390,10 @@ fn stiffness_of<const N: usize>(jacobian: &SMatrix<f64, N, N>) -> f64 {
     (0..N).map(|i| jacobian[(i, i)].abs()).fold(0.0, f64::max)
 }
 
+fn same_bits<const N: usize>(a: &[f64; N], b: &[f64; N]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 fn check_scale<const N: usize>(scale: &[f64; N]) -> Result<(), String> {
     for (i, s) in scale.iter().enumerate() {
         if !(s.is_finite() && *s > 0.0) {
@@ -371,7 +438,9 @@ mod tests {
             assert!((x[0] - t.cos()).abs() < 1e-8 && (x[1] + t.sin()).abs() < 1e-8, "t = {t}: {x:?}");
         }
         assert_eq!(solver.stiff_steps(), 0);
-        assert_eq!(solver.jacobian_evaluations(), 1000); // one with the fresh f of each call
+        // Only the first call evaluates J: every other one starts from the last one's DOPRI5
+        // stage and verdict.
+        assert_eq!(solver.jacobian_evaluations(), 1);
     }
 
     #[test]

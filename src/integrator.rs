@@ -19,6 +19,14 @@
 /// Right-hand side of an autonomous ODE x' = f(x) (inputs are held constant over a call).
 pub trait OdeSystem<const N: usize> {
     fn derivative(&self, x: &[f64; N]) -> [f64; N];
+
+    /// f(x), given `earlier` = f(x) as evaluated at the same x by an earlier system (the previous
+    /// call's, whose inputs may differ). Bit for bit equal to [`derivative`](Self::derivative);
+    /// systems whose inputs enter simply override it to skip the state-dependent work (the plant
+    /// re-uses zdot and with it the Stribeck curve's `exp`).
+    fn derivative_from_earlier(&self, x: &[f64; N], _earlier: &[f64; N]) -> [f64; N] {
+        self.derivative(x)
+    }
 }
 
 /// An [`OdeSystem`] that also gives its Jacobian `df/dx`, for linearly implicit methods
@@ -61,6 +69,9 @@ pub struct StepMemory {
     pub suggested_step: Option<f64>,
     pub previous_error: f64,
     pub stats: StepStats,
+    /// [`Dopri5Ros4`](crate::dopri5_ros4::Dopri5Ros4) only: when the last sub-step was DOPRI5,
+    /// its stiffness verdict on the next one (which the next call starts with).
+    pub stiff_next: Option<bool>,
 }
 
 /// Cumulative work counters (for benchmarks and tests).
@@ -198,7 +209,7 @@ impl<const N: usize> Dopri5<N> {
     /// What carries over from one call to the next; with it restored, a continuation is
     /// bit-identical to an uninterrupted run (FMU state save/restore).
     pub fn memory(&self) -> StepMemory {
-        StepMemory { suggested_step: self.suggested_step, previous_error: self.previous_error, stats: self.stats }
+        StepMemory { suggested_step: self.suggested_step, previous_error: self.previous_error, stats: self.stats, stiff_next: None }
     }
 
     /// Restores [`memory`](Self::memory); refuses values the step controller could not have made.

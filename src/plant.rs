@@ -36,13 +36,20 @@ impl BallScrew {
     /// Time derivative of [q, qdot, z] under the total applied torque `u + T_load` (eq. 1, 2).
     #[inline]
     pub fn derivative(&self, x: &[f64; 3], applied_torque: f64) -> [f64; 3] {
+        self.derivative_given_bristle_rate(x, self.friction.bristle_rate(x[1], x[2]), applied_torque)
+    }
+
+    /// [`derivative`](Self::derivative) from zdot at `x` (eq. 2, the only part that needs the
+    /// Stribeck curve): `derivative(x, u)` bit for bit when `bristle_rate` is zdot at `x`, so an
+    /// earlier evaluation at the same state serves under a new torque without an `exp`.
+    #[inline]
+    pub fn derivative_given_bristle_rate(&self, x: &[f64; 3], bristle_rate: f64, applied_torque: f64) -> [f64; 3] {
         let [_, v, z] = *x;
         let p = &self.friction;
-        let zdot = p.bristle_rate(v, z);
-        let friction = p.stiffness * z + p.damping * zdot; // eq. 5
+        let friction = p.stiffness * z + p.damping * bristle_rate; // eq. 5
         // Multiply by 1/J (independent of the state, so off the critical path) rather than divide.
         let acceleration = (applied_torque - p.viscous * v - friction) * (1.0 / self.inertia); // eq. 1
-        [v, acceleration, zdot]
+        [v, acceleration, bristle_rate]
     }
 
     /// Jacobian of [`derivative`](Self::derivative): with respect to the state [q, qdot, z]
@@ -116,6 +123,12 @@ impl OdeSystem<3> for DrivenShaft<'_> {
     #[inline]
     fn derivative(&self, x: &[f64; 3]) -> [f64; 3] {
         self.plant.derivative(x, self.applied_torque)
+    }
+
+    /// Only the torque may differ from the earlier evaluation at `x`: zdot is re-used.
+    #[inline]
+    fn derivative_from_earlier(&self, x: &[f64; 3], earlier: &[f64; 3]) -> [f64; 3] {
+        self.plant.derivative_given_bristle_rate(x, earlier[2], self.applied_torque)
     }
 }
 
@@ -260,5 +273,31 @@ mod tests {
         let kink = 86.4 * z / 0.11;
         assert!((right - (1.0 - kink)).abs() < 1e-6 && (left - (1.0 + kink)).abs() < 1e-6, "{left} {right}");
         assert!((0.5 * (left + right) - 1.0).abs() < 1e-6);
+    }
+
+    /// The FSAL stage carried from one call to the next (re-derived under the new torque, no exp)
+    /// changes nothing: the same calls with the stage dropped before each (only the stiffness
+    /// verdict kept, through a memory round trip) give the same states bit for bit, through
+    /// stick, slip, reversals and a stiff runaway.
+    #[test]
+    fn the_carried_stage_is_the_fresh_derivative_bit_for_bit() {
+        use crate::dopri5_ros4::Dopri5Ros4;
+        let plant = BallScrew::PAPER;
+        let mut carried = Dopri5Ros4::new(1e-10, plant.state_scale());
+        let mut fresh = carried.clone();
+        let (mut x, mut y) = ([0.0; 3], [0.0; 3]);
+        let evaluations_before = carried.stats().evaluations;
+        for k in 0..5000 {
+            let t = k as f64 * 0.004;
+            let torque = if (12.0..13.0).contains(&t) { 3.0 } else { 0.15 * (2.0 * t).sin() + 0.02 * (9.0 * t).cos() };
+            let shaft = DrivenShaft { plant: &plant, applied_torque: torque };
+            carried.advance(&shaft, &mut x, 0.004).unwrap();
+            fresh.set_memory(fresh.memory()).unwrap();
+            fresh.advance(&shaft, &mut y, 0.004).unwrap();
+            assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "t = {t}");
+        }
+        // Each call that starts from a carried stage saves an evaluation (here 3120 of 5000 do).
+        assert!(carried.stats().evaluations - evaluations_before + 2500 < fresh.stats().evaluations, "{:?} {:?}", carried.stats(), fresh.stats());
+        assert!(carried.stiff_steps() > 0, "the runaway is stiff");
     }
 }

@@ -98,7 +98,12 @@ impl Model for LuGreBallScrew {
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
         // The state derivatives also follow the inputs, and an extreme torque can overflow qddot:
         // the core refuses to serve a non-finite local, without holding back the outputs.
-        let [_, acceleration, bristle_rate] = self.plant.derivative(&self.state.to_array(), applied_torque(values));
+        // After a step, f at the state is the integrator's last stage: re-used, no exp.
+        let x = self.state.to_array();
+        let [_, acceleration, bristle_rate] = match self.integrator.carried_slope(&x) {
+            Some(stage) => self.plant.derivative_given_bristle_rate(&x, stage[2], applied_torque(values)),
+            None => self.plant.derivative(&x, applied_torque(values)),
+        };
         let friction = &self.plant.friction;
         let outputs = [
             (Var::q, self.state.position),
