@@ -9,6 +9,7 @@
 pub mod variables;
 
 pub mod finite;
+pub mod exp;
 
 pub mod integrator;
 pub mod lugre;
