@@ -371,42 +371,43 @@ pub(crate) fn dopri5_step<const N: usize, S: OdeSystem<N>>(
     // Inlined into each stage: a shared out-of-line copy costs a call and register spills per
     // stage (~10 % of the plant's step).
     #[inline(always)]
-    fn stage<const N: usize, S: OdeSystem<N>>(system: &S, y: &[f64; N], stats: &mut StepStats) -> Option<[f64; N]> {
+    fn stage<const N: usize, S: OdeSystem<N>>(system: &S, y: &[f64; N], stats: &mut StepStats) -> [f64; N] {
         stats.evaluations += 1;
-        let d = system.derivative(y);
-        all_finite(&d).then_some(d)
+        system.derivative(y)
     }
     let mut evaluate = |y: &[f64; N]| stage(system, y, stats);
     let mut y = [0.0; N];
     for i in 0..N {
         y[i] = x[i] + h * (A21 * k1[i]);
     }
-    let k2 = evaluate(&y)?;
+    let k2 = evaluate(&y);
     for i in 0..N {
         y[i] = x[i] + h * (A31 * k1[i] + A32 * k2[i]);
     }
-    let k3 = evaluate(&y)?;
+    let k3 = evaluate(&y);
     for i in 0..N {
         y[i] = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
     }
-    let k4 = evaluate(&y)?;
+    let k4 = evaluate(&y);
     for i in 0..N {
         y[i] = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
     }
-    let k5 = evaluate(&y)?;
+    let k5 = evaluate(&y);
     for i in 0..N {
         y[i] = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
     }
     let y6 = y;
-    let k6 = evaluate(&y6)?;
+    let k6 = evaluate(&y6);
     let mut new_x = [0.0; N];
     for i in 0..N {
         new_x[i] = x[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
     }
-    if !all_finite(&new_x) {
+    let k7 = evaluate(&new_x);
+    // One check of every stage and the solution, at the end: a non-finite stage makes the
+    // later ones meaningless but harmless (plain arithmetic), and the step is refused all the same.
+    if !all_finite([k2, k3, k4, k5, k6, k7, new_x].as_flattened()) {
         return None;
     }
-    let k7 = evaluate(&new_x)?;
 
     let mut error: f64 = 0.0;
     let (mut slope_change, mut point_change) = (0.0, 0.0);
