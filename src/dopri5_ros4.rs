@@ -9,25 +9,26 @@
 //!
 //! The choice is made per sub-step, from quantities at hand, so that nothing beyond
 //! [`StepMemory`] needs saving (a restored run is bit-identical):
+//! - at the start of each call, and after each ROS4 step, from the Jacobian at the current state:
+//!   ROS4 if `max_i |J_ii| * h_next > 2.5` (the diagonal carries the bristle rate -|qdot|/g and the
+//!   stick-phase damping; h_next the step about to be tried), DOPRI5 otherwise;
 //! - after each DOPRI5 step, from Hairer's estimate |h*lambda| ~ h*|k7 - k6|/|x1 - y6| (free): ROS4
-//!   for the next sub-step if it exceeds 3.25 at the next step. The verdict carries over to the
-//!   next call when the call ended with this step (`StepMemory::stiff_next`);
-//! - after each ROS4 step, and at the start of a call that has no such verdict (the first, or one
-//!   after a ROS4 step), from the Jacobian at the current state: ROS4 if `max_i |J_ii| * h_next >
-//!   2.5` (the diagonal carries the bristle rate -|qdot|/g and the stick-phase damping; h_next the
-//!   step about to be tried), DOPRI5 otherwise.
+//!   for the next sub-step if it exceeds 3.25 at the next step.
 //!
-//! A DOPRI5 sub-step reuses its last stage (FSAL), also across calls: a call that starts where the
-//! last one's DOPRI5 step ended gets f there from that stage
-//! ([`OdeSystem::derivative_from_earlier`]: the plant only re-adds the new torque, no `exp`);
-//! any other call evaluates f and J together at its start (the plant shares one `exp` between
-//! them); a ROS4 sub-step needs f and J at its start. The step-size controller is an I controller:
+//! A DOPRI5 sub-step reuses its last stage (FSAL), a ROS4 sub-step needs f and J at its start.
+//! Each call needs f and J at its start, under its own inputs. For a system whose Jacobian does
+//! not depend on the inputs ([`OdeJacobian::JACOBIAN_IGNORES_INPUTS`], the plant), the last stage
+//! of a call that ends with DOPRI5 is evaluated with J (one `exp` for both), and a call that
+//! starts there takes J as it is and f from that stage through
+//! [`OdeSystem::derivative_from_earlier`] (the plant only re-adds the new torque): the same
+//! values, bit for bit, as evaluating both afresh, at about a fifth of the cost. Otherwise each
+//! call evaluates f and J together at its start. The step-size controller is an I controller:
 //! `h_new = h*0.9*err^(-1/q)` with q = 5 after a DOPRI5 step and q = 4 after a ROS4 step
 //! (square roots only), the ratio clipped to [0.2, 5].
 
 use nalgebra::SMatrix;
 
-use crate::integrator::{all_finite, dopri5_step, starting_step, CallProgress, IntegrationError, OdeJacobian, OdeSystem, StepMemory, StepStats};
+use crate::integrator::{all_finite, dopri5_step, starting_step, CallProgress, IntegrationError, OdeJacobian, StepMemory, StepStats};
 use crate::rosenbrock::ros4_step;
 
 const SAFETY: f64 = 0.9;
@@ -54,18 +55,16 @@ pub struct Dopri5Ros4<const N: usize> {
     stats: StepStats,
     jacobian_evaluations: u64,
     stiff_steps: u64,
-    /// How the last call ended, when its last sub-step was DOPRI5 (else None).
+    /// The end of the last call, when its last sub-step was DOPRI5 and J ignores the inputs.
     carry: Option<Carry<N>>,
 }
 
-/// The end of a call's last DOPRI5 sub-step.
+/// The state a call ended at, f there under that call's inputs (its FSAL stage) and J there.
 #[derive(Clone, Copy, Debug)]
 struct Carry<const N: usize> {
-    /// Its verdict on the next sub-step (part of [`StepMemory`]).
-    stiff_next: bool,
-    /// The state it reached and f there (its FSAL stage), bit for bit; None after
-    /// [`set_memory`](Dopri5Ros4::set_memory), which restores the verdict only.
-    end: Option<([f64; N], [f64; N])>,
+    state: [f64; N],
+    slope: [f64; N],
+    jacobian: SMatrix<f64, N, N>,
 }
 
 enum Trial<const N: usize> {
@@ -157,12 +156,7 @@ impl<const N: usize> Dopri5Ros4<N> {
     /// What carries over from one call to the next; with it restored, a continuation is
     /// bit-identical to an uninterrupted run (FMU state save/restore).
     pub fn memory(&self) -> StepMemory {
-        StepMemory {
-            suggested_step: self.suggested_step,
-            previous_error: self.previous_error,
-            stats: self.stats,
-            stiff_next: self.carry.map(|c| c.stiff_next),
-        }
+        StepMemory { suggested_step: self.suggested_step, previous_error: self.previous_error, stats: self.stats }
     }
 
     /// Restores [`memory`](Self::memory); refuses values the step controller could not have made.
@@ -178,9 +172,8 @@ impl<const N: usize> Dopri5Ros4<N> {
         self.suggested_step = memory.suggested_step;
         self.previous_error = memory.previous_error;
         self.stats = memory.stats;
-        // The restored verdict belongs to the state restored with it; f there is evaluated afresh
-        // (bit for bit what the carried stage would give).
-        self.carry = memory.stiff_next.map(|stiff_next| Carry { stiff_next, end: None });
+        // f and J at the restored state are evaluated afresh: bit for bit what a carry gives.
+        self.carry = None;
         Ok(())
     }
 
@@ -192,30 +185,24 @@ impl<const N: usize> Dopri5Ros4<N> {
         };
 
         let mut state = *x;
-        // f at the start under this call's inputs, and the method of the first sub-step: DOPRI5's
-        // verdict if the last call ended with a DOPRI5 step here, else from a fresh J.
-        let mut ending = None;
-        let (mut slope, mut jacobian, mut have_jacobian);
-        let verdict = match self.carry {
-            Some(Carry { stiff_next, end }) => {
-                slope = match end {
-                    Some((end_state, end_slope)) if same_bits(&end_state, &state) => system.derivative_from_earlier(&state, &end_slope),
-                    _ => self.evaluate(system, &state)?,
-                };
-                (jacobian, have_jacobian) = (SMatrix::zeros(), false);
-                Some(stiff_next)
+        // f and J at the start, under this call's inputs: from the last call's end if it is here.
+        let (mut slope, mut jacobian) = match &self.carry {
+            Some(carry) if same_bits(&carry.state, &state) => {
+                let slope = system.derivative_from_earlier(&state, &carry.slope);
+                if !all_finite(&slope) {
+                    return Err(IntegrationError::NonFinite);
+                }
+                (slope, carry.jacobian)
             }
-            None => {
-                (slope, jacobian) = self.evaluate_with_jacobian(system, &state)?;
-                have_jacobian = true;
-                None
-            }
+            _ => self.evaluate_with_jacobian(system, &state)?,
         };
+        let mut have_jacobian = true;
         let mut proposed = match self.suggested_step {
             Some(step) => step,
             None => starting_step(system, &state, &slope, h, self.tolerance, &self.scale, &mut self.stats)?,
         };
-        let mut stiff = verdict.unwrap_or_else(|| stiffness_of(&jacobian) * proposed.min(h) > STIFF_JACOBIAN_DIAGONAL);
+        let mut stiff = stiffness_of(&jacobian) * proposed.min(h) > STIFF_JACOBIAN_DIAGONAL;
+        let mut ending = None;
 
         let mut rejected_since_accept = false;
         loop {
@@ -225,6 +212,7 @@ impl<const N: usize> Dopri5Ros4<N> {
                 (slope, jacobian) = self.evaluate_with_jacobian(system, &state)?;
                 have_jacobian = true;
             }
+            let mut last_jacobian = None;
             let trial = if stiff {
                 self.stiff_steps += 1;
                 match ros4_step(system, &state, &slope, &jacobian, step, self.tolerance, &self.scale, &mut self.stats) {
@@ -232,7 +220,24 @@ impl<const N: usize> Dopri5Ros4<N> {
                     None => Trial::Failed,
                 }
             } else {
-                match dopri5_step(system, &state, &slope, step, self.tolerance, &self.scale, &mut self.stats) {
+                // The call's last stage takes J too when the next call can start from it.
+                let carry_jacobian = is_last && S::JACOBIAN_IGNORES_INPUTS;
+                let mut end_jacobian = None;
+                let last_stage = |y: &[f64; N]| {
+                    if carry_jacobian {
+                        let (dx, j) = system.derivative_with_jacobian(y);
+                        end_jacobian = Some(j);
+                        dx
+                    } else {
+                        system.derivative(y)
+                    }
+                };
+                let result = dopri5_step(system, &state, &slope, step, self.tolerance, &self.scale, &mut self.stats, last_stage);
+                if let Some(j) = end_jacobian {
+                    self.jacobian_evaluations += 1;
+                    last_jacobian = all_finite(j.as_slice()).then_some(j);
+                }
+                match result {
                     Some(s) => Trial::Explicit {
                         new_x: s.new_x,
                         k7: s.k7,
@@ -263,7 +268,7 @@ impl<const N: usize> Dopri5Ros4<N> {
                         let ratio = next / step;
                         stiff = stiffness_squared * ratio * ratio > STIFF_DOPRI5_ESTIMATE * STIFF_DOPRI5_ESTIMATE;
                         if is_last {
-                            ending = Some(Carry { stiff_next: stiff, end: Some((state, slope)) });
+                            ending = last_jacobian.map(|jacobian| Carry { state, slope, jacobian });
                         }
                     }
                     Trial::Rosenbrock { new_x, .. } => state = new_x,
@@ -309,19 +314,10 @@ impl<const N: usize> Dopri5Ros4<N> {
         Ok(())
     }
 
-    /// f at the end of the last call, if that is `x` and the call ended with a DOPRI5 step: its
-    /// FSAL stage, under that call's inputs (for [`OdeSystem::derivative_from_earlier`]).
+    /// f at the end of the last call, if that is `x` and was carried: its FSAL stage, under that
+    /// call's inputs (for [`OdeSystem::derivative_from_earlier`]).
     pub fn carried_slope(&self, x: &[f64; N]) -> Option<&[f64; N]> {
-        match &self.carry {
-            Some(Carry { end: Some((end_state, end_slope)), .. }) if same_bits(end_state, x) => Some(end_slope),
-            _ => None,
-        }
-    }
-
-    fn evaluate<S: OdeSystem<N>>(&mut self, system: &S, x: &[f64; N]) -> Result<[f64; N], IntegrationError> {
-        self.stats.evaluations += 1;
-        let dx = system.derivative(x);
-        if all_finite(&dx) { Ok(dx) } else { Err(IntegrationError::NonFinite) }
+        self.carry.as_ref().filter(|carry| same_bits(&carry.state, x)).map(|carry| &carry.slope)
     }
 
     fn evaluate_with_jacobian<S: OdeJacobian<N>>(
@@ -438,9 +434,7 @@ mod tests {
             assert!((x[0] - t.cos()).abs() < 1e-8 && (x[1] + t.sin()).abs() < 1e-8, "t = {t}: {x:?}");
         }
         assert_eq!(solver.stiff_steps(), 0);
-        // Only the first call evaluates J: every other one starts from the last one's DOPRI5
-        // stage and verdict.
-        assert_eq!(solver.jacobian_evaluations(), 1);
+        assert_eq!(solver.jacobian_evaluations(), 1000); // one with the fresh f of each call
     }
 
     #[test]

@@ -34,10 +34,16 @@ pub trait OdeSystem<const N: usize> {
 pub trait OdeJacobian<const N: usize>: OdeSystem<N> {
     fn jacobian(&self, x: &[f64; N]) -> nalgebra::SMatrix<f64, N, N>;
 
-    /// Both at one point; override when they share work (the plant's share one `exp`).
+    /// Both at one point; override when they share work (the plant's share one `exp`). The
+    /// derivative must be [`OdeSystem::derivative`]'s bit for bit.
     fn derivative_with_jacobian(&self, x: &[f64; N]) -> ([f64; N], nalgebra::SMatrix<f64, N, N>) {
         (self.derivative(x), self.jacobian(x))
     }
+
+    /// The Jacobian does not depend on what may change between integration calls (the inputs):
+    /// J at the end of one call serves as J at the start of the next. The plant's torque enters
+    /// additively, so its state Jacobian is a function of the state alone.
+    const JACOBIAN_IGNORES_INPUTS: bool = false;
 }
 
 /// Why [`Dopri5::advance`] failed. The state is left unchanged in every case.
@@ -69,9 +75,6 @@ pub struct StepMemory {
     pub suggested_step: Option<f64>,
     pub previous_error: f64,
     pub stats: StepStats,
-    /// [`Dopri5Ros4`](crate::dopri5_ros4::Dopri5Ros4) only: when the last sub-step was DOPRI5,
-    /// its stiffness verdict on the next one (which the next call starts with).
-    pub stiff_next: Option<bool>,
 }
 
 /// Cumulative work counters (for benchmarks and tests).
@@ -209,7 +212,7 @@ impl<const N: usize> Dopri5<N> {
     /// What carries over from one call to the next; with it restored, a continuation is
     /// bit-identical to an uninterrupted run (FMU state save/restore).
     pub fn memory(&self) -> StepMemory {
-        StepMemory { suggested_step: self.suggested_step, previous_error: self.previous_error, stats: self.stats, stiff_next: None }
+        StepMemory { suggested_step: self.suggested_step, previous_error: self.previous_error, stats: self.stats }
     }
 
     /// Restores [`memory`](Self::memory); refuses values the step controller could not have made.
@@ -325,7 +328,7 @@ impl<const N: usize> Dopri5<N> {
         k1: &[f64; N],
         step: f64,
     ) -> Option<([f64; N], [f64; N], f64)> {
-        dopri5_step(system, x, k1, step, self.tolerance, &self.scale, &mut self.stats)
+        dopri5_step(system, x, k1, step, self.tolerance, &self.scale, &mut self.stats, |y| system.derivative(y))
             .map(|s| (s.new_x, s.k7, s.error))
     }
 
@@ -356,7 +359,8 @@ pub(crate) struct Dopri5Step<const N: usize> {
 }
 
 /// One DOPRI5 step of size `step` from `x` with `k1 = f(x)`; `None` if a stage is not finite
-/// (the caller shrinks the step). Evaluations are counted in `stats`.
+/// (the caller shrinks the step). `last_stage` evaluates f at the new point (`system.derivative`
+/// bit for bit). Evaluations are counted in `stats`.
 #[inline]
 pub(crate) fn dopri5_step<const N: usize, S: OdeSystem<N>>(
     system: &S,
@@ -366,6 +370,7 @@ pub(crate) fn dopri5_step<const N: usize, S: OdeSystem<N>>(
     tolerance: f64,
     scale: &[f64; N],
     stats: &mut StepStats,
+    last_stage: impl FnOnce(&[f64; N]) -> [f64; N],
 ) -> Option<Dopri5Step<N>> {
     let h = step;
     // Inlined into each stage: a shared out-of-line copy costs a call and register spills per
@@ -402,7 +407,9 @@ pub(crate) fn dopri5_step<const N: usize, S: OdeSystem<N>>(
     for i in 0..N {
         new_x[i] = x[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
     }
-    let k7 = evaluate(&new_x);
+    // f(new_x), by the caller's function (which may also take J there); counted like the others.
+    stats.evaluations += 1;
+    let k7 = last_stage(&new_x);
     // One check of every stage and the solution, at the end: a non-finite stage makes the
     // later ones meaningless but harmless (plain arithmetic), and the step is refused all the same.
     if !all_finite([k2, k3, k4, k5, k6, k7, new_x].as_flattened()) {

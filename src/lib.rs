@@ -9,7 +9,6 @@
 pub mod variables;
 
 pub mod finite;
-pub mod exp;
 
 pub mod integrator;
 pub mod lugre;

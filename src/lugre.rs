@@ -99,7 +99,7 @@ impl LuGreParams {
     /// and a runaway at 57 rad/s has a shape of ~1e6.
     #[inline]
     fn decay(shape: f64) -> f64 {
-        if shape > 746.0 { 0.0 } else { crate::exp::exp(-shape) }
+        if shape > 746.0 { 0.0 } else { (-shape).exp() }
     }
 
     /// The Stribeck decay of eq. 4, `exp(-(|v|/qdot_s)^i)`, in [0, 1].

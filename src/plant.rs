@@ -74,10 +74,9 @@ impl BallScrew {
         let [_, v, z] = *x;
         let p = &self.friction;
         let (f, slope) = p.f_with_slope(v);
-        let zdot = v - f * z; // eq. 2
-        let friction = p.stiffness * z + p.damping * zdot; // eq. 5
+        let zdot = v - f * z; // eq. 2, as in `bristle_rate` (f as in `LuGreParams::f`)
         let inverse_inertia = 1.0 / self.inertia;
-        let acceleration = (applied_torque - p.viscous * v - friction) * inverse_inertia; // eq. 1, as in derivative()
+        let dx = self.derivative_given_bristle_rate(x, zdot, applied_torque); // derivative() bit for bit
         let dzdot_dv = 1.0 - slope * z;
         let dzdot_dz = -f;
         #[rustfmt::skip]
@@ -86,7 +85,7 @@ impl BallScrew {
             0.0, -(p.viscous + p.damping * dzdot_dv) * inverse_inertia, -(p.stiffness + p.damping * dzdot_dz) * inverse_inertia,
             0.0, dzdot_dv, dzdot_dz,
         );
-        ([v, acceleration, zdot], jacobian)
+        (dx, jacobian)
     }
 
     /// Absolute error scale for [`Dopri5`](crate::integrator::Dopri5) on [q, qdot, z]; the error of
@@ -142,6 +141,9 @@ impl OdeJacobian<3> for DrivenShaft<'_> {
     fn derivative_with_jacobian(&self, x: &[f64; 3]) -> ([f64; 3], Matrix3<f64>) {
         self.plant.derivative_with_jacobian(x, self.applied_torque)
     }
+
+    /// The torque enters additively (eq. 1).
+    const JACOBIAN_IGNORES_INPUTS: bool = true;
 }
 
 #[cfg(test)]
@@ -275,10 +277,9 @@ mod tests {
         assert!((0.5 * (left + right) - 1.0).abs() < 1e-6);
     }
 
-    /// The FSAL stage carried from one call to the next (re-derived under the new torque, no exp)
-    /// changes nothing: the same calls with the stage dropped before each (only the stiffness
-    /// verdict kept, through a memory round trip) give the same states bit for bit, through
-    /// stick, slip, reversals and a stiff runaway.
+    /// The FSAL stage and J carried from one call to the next (f re-derived under the new torque,
+    /// no exp) change nothing: the same calls with the carry dropped before each (a memory round
+    /// trip) give the same states bit for bit, through stick, slip, reversals and a stiff runaway.
     #[test]
     fn the_carried_stage_is_the_fresh_derivative_bit_for_bit() {
         use crate::dopri5_ros4::Dopri5Ros4;
@@ -296,8 +297,9 @@ mod tests {
             fresh.advance(&shaft, &mut y, 0.004).unwrap();
             assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "t = {t}");
         }
-        // Each call that starts from a carried stage saves an evaluation (here 3120 of 5000 do).
-        assert!(carried.stats().evaluations - evaluations_before + 2500 < fresh.stats().evaluations, "{:?} {:?}", carried.stats(), fresh.stats());
+        // Each call that starts from a carried stage saves an evaluation.
+        let saved = fresh.stats().evaluations - (carried.stats().evaluations - evaluations_before);
+        assert!(saved > 2500, "{saved}: {:?} {:?}", carried.stats(), fresh.stats());
         assert!(carried.stiff_steps() > 0, "the runaway is stiff");
     }
 }
