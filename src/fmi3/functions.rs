@@ -236,6 +236,19 @@ pub struct StepOutcome {
     pub last_successful_time: *mut f64,
 }
 
+impl StepOutcome {
+    /// Some pointer is null, that is the lowest address is 0: three minimums, which LLVM keeps
+    /// scalar (four null tests it packs into vector steps that cost more than they save).
+    #[inline(always)]
+    fn any_null(&self) -> bool {
+        let lowest = (self.event_handling_needed as usize)
+            .min(self.terminate_simulation as usize)
+            .min(self.early_return as usize)
+            .min(self.last_successful_time as usize);
+        lowest == 0
+    }
+}
+
 /// Section 4.2.1: the models have no events and never return early, so the flags are false
 /// and lastSuccessfulTime is the time reached (unchanged when the step is refused).
 /// noSetFMUStatePriorToCurrentPoint is accepted: states are kept by the importer's handles only.
@@ -245,14 +258,13 @@ pub struct StepOutcome {
 pub unsafe fn do_step<M: Model>(instance: Fmi3Instance, communication_point: f64, step: f64, outcome: StepOutcome) -> Fmi3Status {
     const F: &str = "fmi3DoStep";
     call::<M>(instance, F, state::DO_STEP, |i| {
-        let flags = [outcome.event_handling_needed, outcome.terminate_simulation, outcome.early_return];
-        if flags.iter().any(|p| p.is_null()) || outcome.last_successful_time.is_null() {
+        if outcome.any_null() {
             return i.core.refuse(F, "an output argument (eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime) is NULL");
         }
         let status = i.core.do_step(F, communication_point, step);
-        for p in flags {
-            *p = false;
-        }
+        *outcome.event_handling_needed = false;
+        *outcome.terminate_simulation = false;
+        *outcome.early_return = false;
         *outcome.last_successful_time = i.core.time();
         status
     })

@@ -3,6 +3,7 @@
 
 use std::ffi::c_void;
 
+use super::core::Core;
 use super::handle::{check_length, guarded, slice, slice_mut, Handle};
 use super::phase::Phases;
 use super::status::Status;
@@ -27,44 +28,45 @@ impl Call<'_> {
     ///
     /// # Safety
     /// `vr` null or valid for `n_value_references` reads.
-    #[inline]
+    #[inline(always)]
     unsafe fn references<'a, M: Model>(&self, handle: &Handle<M, impl Sized>, vr: *const u32) -> Result<&'a [u32], Status> {
         self.check(handle)?;
         slice(&handle.core, self.function, "valueReferences", self.count_name, vr, self.n_value_references)
     }
 
-    #[inline]
+    #[inline(always)]
     fn check<M: Model>(&self, handle: &Handle<M, impl Sized>) -> Result<(), Status> {
         let core = &handle.core;
         check_length(core, self.function, self.count_name, self.n_value_references)?;
         if self.n_values != self.n_value_references {
-            return Err(self.refuse_n_values(core));
+            return Err(refuse_n_values(core, self.function, self.count_name, self.n_values, self.n_value_references));
         }
         Ok(())
     }
-
-    #[cold]
-    #[inline(never)]
-    fn refuse_n_values<M: Model>(&self, core: &super::core::Core<M>) -> Status {
-        core.refuse(self.function, &format!(
-            "nValues = {} but {} = {}: every variable of {} is a scalar",
-            self.n_values, self.count_name, self.n_value_references, M::INFO.model_identifier
-        ))
-    }
 }
 
-/// Runs `body` on a scratch buffer of `n` values; small batches (the usual case) avoid the heap.
-fn with_buffer(n: usize, body: impl FnOnce(&mut [f64]) -> Status) -> Status {
-    let mut stack = [0.0f64; 32];
-    if n <= stack.len() {
-        body(&mut stack[..n])
-    } else {
-        body(&mut vec![0.0; n])
-    }
+// Takes the call's fields, not the call: a reference would make the caller build it in memory.
+#[cold]
+#[inline(never)]
+fn refuse_n_values<M: Model>(core: &Core<M>, function: &str, count_name: &str, n_values: usize, n_value_references: usize) -> Status {
+    core.refuse(function, &format!(
+        "nValues = {n_values} but {count_name} = {n_value_references}: every variable of {} is a scalar",
+        M::INFO.model_identifier
+    ))
+}
+
+/// Whether the C array of `vrs.len()` elements at `values` shares memory with `vrs`.
+#[inline(always)]
+fn overlaps<T>(vrs: &[u32], values: *const T) -> bool {
+    let references = vrs.as_ptr_range();
+    let start = values as usize;
+    let end = start.wrapping_add(vrs.len() * std::mem::size_of::<T>());
+    start < references.end as usize && (references.start as usize) < end
 }
 
 /// # Safety
 /// `vr` and `value` null or valid for the lengths in `call`.
+#[inline(always)]
 pub unsafe fn get_values<M: Model, X, T: Copy>(
     instance: *mut c_void,
     call: &Call,
@@ -77,26 +79,51 @@ pub unsafe fn get_values<M: Model, X, T: Copy>(
             Ok(vrs) => vrs,
             Err(status) => return status,
         };
+        // The values are written straight into the caller's array, while the references are
+        // still being read: one array passed as both is read out first, as before.
+        if overlaps(vrs, value) {
+            return get_over_references(&mut handle.core, call.function, call.count_name, call.var_type, (vrs.as_ptr(), vrs.len()), value, convert);
+        }
         let core = &mut handle.core;
-        let n = vrs.len();
-        let out = match slice_mut(core, call.function, "values", call.count_name, value, n) {
+        let out = match slice_mut(core, call.function, "values", call.count_name, value, vrs.len()) {
             Ok(out) => out,
             Err(status) => return status,
         };
-        with_buffer(n, |buffer| {
-            let status = core.get(call.function, call.var_type, vrs, buffer);
-            if status == Status::Ok {
-                for (o, &b) in out.iter_mut().zip(buffer.iter()) {
-                    *o = convert(b);
-                }
-            }
-            status
-        })
+        core.get(call.function, call.var_type, vrs, out, convert)
     })
+}
+
+/// fmiGet into a C array that overlaps the references (rare: out of line): they are copied out
+/// first, as the values written would overwrite them. Takes the call's fields, not the call: a
+/// reference would make the caller build the call in memory on every get.
+///
+/// The references come as a pointer and a length, as no reference to them may live on while
+/// `value` is written.
+///
+/// # Safety
+/// `references` valid for reads; `value` null or valid for as many writes.
+#[cold]
+#[inline(never)]
+unsafe fn get_over_references<M: Model, T>(
+    core: &mut Core<M>,
+    function: &str,
+    count_name: &str,
+    var_type: VarType,
+    references: (*const u32, usize),
+    value: *mut T,
+    convert: impl Fn(f64) -> T,
+) -> Status {
+    let vrs = std::slice::from_raw_parts(references.0, references.1).to_vec();
+    let out = match slice_mut(core, function, "values", count_name, value, vrs.len()) {
+        Ok(out) => out,
+        Err(status) => return status,
+    };
+    core.get(function, var_type, &vrs, out, convert)
 }
 
 /// # Safety
 /// `vr` and `value` null or valid for the lengths in `call`.
+#[inline(always)]
 pub unsafe fn set_values<M: Model, X, T: Copy>(
     instance: *mut c_void,
     call: &Call,
@@ -110,17 +137,11 @@ pub unsafe fn set_values<M: Model, X, T: Copy>(
             Err(status) => return status,
         };
         let core = &mut handle.core;
-        let n = vrs.len();
-        let input = match slice(core, call.function, "values", call.count_name, value, n) {
+        let input = match slice(core, call.function, "values", call.count_name, value, vrs.len()) {
             Ok(input) => input,
             Err(status) => return status,
         };
-        with_buffer(n, |buffer| {
-            for (b, &x) in buffer.iter_mut().zip(input) {
-                *b = convert(x);
-            }
-            core.set(call.function, call.var_type, vrs, buffer)
-        })
+        core.set(call.function, call.var_type, vrs, input, convert)
     })
 }
 

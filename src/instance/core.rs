@@ -5,9 +5,10 @@
 
 use super::logger::Logger;
 use super::phase::{Api, Interface, Phase};
+use super::references::{Access, References, Requirement};
 use super::snapshot::Snapshot;
 use super::status::Status;
-use crate::model::{Model, Warn};
+use crate::model::{Model, StepError, Warn};
 use crate::variables::{Causality, VarType, Variable};
 
 pub struct Core<M: Model> {
@@ -15,6 +16,8 @@ pub struct Core<M: Model> {
     interface: Interface,
     pub logger: Logger,
     phase: Phase,
+    /// What each value reference permits: the get/set checks in one lookup per element.
+    references: References,
     /// One value per variable, indexed by value reference.
     pub(super) values: Vec<f64>,
     pub(super) model: Option<M>,
@@ -29,6 +32,19 @@ pub struct Core<M: Model> {
 
 /// Relative tolerance on currentCommunicationPoint against the instance's time.
 const TIME_TOLERANCE: f64 = 1e-9;
+
+/// Whether `x` is finite and > 0, in one comparison: the bits of the positive finite doubles are
+/// 1 ..= the bits of f64::MAX (LLVM turns `x.is_finite() && x > 0.0` into a dozen integer steps).
+#[inline(always)]
+fn is_positive_finite(x: f64) -> bool {
+    x.to_bits().wrapping_sub(1) < f64::MAX.to_bits()
+}
+
+/// How far a time given by the master may be from `time` and still count as `time`.
+#[inline(always)]
+fn tolerance(time: f64) -> f64 {
+    TIME_TOLERANCE * time.abs().max(1.0)
+}
 
 /// Where a value reference's value lives.
 #[derive(Clone, Copy)]
@@ -67,6 +83,7 @@ impl<M: Model> Core<M> {
             interface,
             logger,
             phase: Phase::Instantiated,
+            references: References::new(M::INFO.variables, api.independent_time),
             values: start_values(M::INFO.variables),
             model: None,
             outputs_stale: true,
@@ -120,12 +137,23 @@ impl<M: Model> Core<M> {
         self.error(&format!("{function}: {why}"))
     }
 
+    /// Refuses a call: logs `function: why` and returns an error; nothing changes.
+    #[cold]
+    #[inline(never)]
+    fn refuse_with(&self, function: &str, why: String) -> Status {
+        self.refuse(function, &why)
+    }
+
     /// Refuses a call that the state machine does not allow now; the phase is left as it is.
+    #[cold]
+    #[inline(never)]
     pub fn refuse_illegal_call(&self, function: &str) -> Status {
         self.refuse(function, &format!("illegal call sequence: not allowed in state {}", (self.api.state_name)(self.phase)))
     }
 
     /// A panic inside a call: the instance cannot be trusted any more.
+    #[cold]
+    #[inline(never)]
     pub fn fail_internally(&mut self, function: &str) -> Status {
         self.phase = Phase::Error;
         self.error(&format!("{function}: internal error; the instance is now in the Error state"))
@@ -206,8 +234,8 @@ impl<M: Model> Core<M> {
         Status::Ok
     }
 
-    /// The slot behind a value reference, if it exists and has the type the call is for.
-    #[inline]
+    /// The slot behind a value reference, if it exists and has the type the call is for (what
+    /// [`Access`] folds into a byte; this form tells the refusals why a reference does not fit).
     fn lookup(&self, function: &str, vr: u32, var_type: VarType) -> Result<Slot, Status> {
         match M::INFO.variables.get(vr as usize) {
             Some(v) if v.var_type == var_type => Ok(Slot::Variable(v)),
@@ -250,76 +278,112 @@ impl<M: Model> Core<M> {
     }
 
     /// Brings outputs (and the calculated locals) up to date with the inputs and state.
+    #[inline(always)]
     fn refresh_outputs(&mut self, function: &str) -> Result<(), Status> {
         if !self.outputs_stale {
             return Ok(());
         }
+        let calculated = match &mut self.model {
+            Some(model) => model.calculate_outputs(&mut self.values),
+            None => return self.refresh_outputs_unbuilt(function),
+        };
+        match calculated {
+            Ok(()) => {
+                self.outputs_stale = false;
+                Ok(())
+            }
+            Err(message) => Err(self.refuse_with(function, message)),
+        }
+    }
+
+    /// [`refresh_outputs`](Self::refresh_outputs) before initialisation ends (rare: out of line).
+    #[cold]
+    #[inline(never)]
+    fn refresh_outputs_unbuilt(&mut self, function: &str) -> Result<(), Status> {
         self.with_model(function, "outputs", |model, values| model.calculate_outputs(values))?;
         self.outputs_stale = false;
         Ok(())
     }
 
-    /// Reads values of one type; writes `out` only when every reference is valid.
-    pub fn get(&mut self, function: &str, var_type: VarType, vrs: &[u32], out: &mut [f64]) -> Status {
-        let mut reads_output = false;
+    /// Reads values of one type into `out`, each through `convert`; writes `out` only when every
+    /// reference is valid and every value finite. Always inlined: it is each fmiGet's body, on
+    /// the path of every step of a co-simulation master.
+    #[inline(always)]
+    pub fn get<T>(&mut self, function: &str, var_type: VarType, vrs: &[u32], out: &mut [T], convert: impl Fn(f64) -> T) -> Status {
+        let required = Requirement::read(var_type);
+        let mut touched = Access::EMPTY;
         for &vr in vrs {
-            match self.lookup(function, vr, var_type) {
-                Ok(Slot::Variable(v)) => reads_output |= matches!(v.causality, Causality::Output | Causality::Local),
-                Ok(Slot::Time) => {}
-                Err(status) => return status,
+            let access = self.references.get(vr);
+            if !access.allows(required) {
+                return self.refuse_reference(function, vr, var_type);
             }
+            touched = touched | access;
         }
-        if reads_output {
+        if touched.is_calculated() {
             if let Err(status) = self.refresh_outputs(function) {
                 return status;
             }
         }
-        for &vr in vrs {
-            match self.values.get(vr as usize) {
-                Some(x) if !x.is_finite() => {
-                    let name = M::INFO.variables[vr as usize].name;
-                    return self.refuse(function, &format!("{name} = {x} is not finite at the current inputs and state"));
-                }
-                _ => {}
-            }
+        // Locals, so that the loops below keep them in registers while writing `out`.
+        let (values, time) = (&self.values[..], self.time);
+        // Time (the reference after the values) is not checked, as before.
+        let not_finite = |vr: &&u32| values.get(**vr as usize).is_some_and(|x| !x.is_finite());
+        if let Some(&vr) = vrs.iter().find(not_finite) {
+            return self.refuse_not_finite(function, vr);
         }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
-            *slot = self.values.get(vr as usize).copied().unwrap_or(self.time);
+            *slot = convert(values.get(vr as usize).copied().unwrap_or(time));
         }
         Status::Ok
     }
 
-    /// Writes values of one type, all or nothing: nothing is stored if any element is refused.
-    pub fn set(&mut self, function: &str, var_type: VarType, vrs: &[u32], values: &[f64]) -> Status {
+    #[cold]
+    #[inline(never)]
+    fn refuse_not_finite(&self, function: &str, vr: u32) -> Status {
+        let (name, x) = (M::INFO.variables[vr as usize].name, self.values[vr as usize]);
+        self.refuse(function, &format!("{name} = {x} is not finite at the current inputs and state"))
+    }
+
+    /// Writes values of one type, each through `convert`, all or nothing: nothing is stored if
+    /// any element is refused. Always inlined: it is each fmiSet's body (see [`get`](Self::get)).
+    /// The loop here only recognises the usual batch, accepted values that tune no parameter;
+    /// any other goes the general way.
+    #[inline(always)]
+    pub fn set<T: Copy>(&mut self, function: &str, var_type: VarType, vrs: &[u32], input: &[T], convert: impl Fn(T) -> f64) -> Status {
+        let required = Requirement::write_untuned(var_type, self.phase.initialized());
+        let usual = vrs.iter().zip(input).all(|(&vr, &x)| self.references.get(vr).allows(required) && convert(x).is_finite());
+        if !usual {
+            return self.set_generally(function, var_type, vrs, input, convert);
+        }
+        // A local slice, so that the loop does not reload the vector after each store.
+        let values = &mut self.values[..];
+        for (&vr, &x) in vrs.iter().zip(input) {
+            values[vr as usize] = convert(x);
+        }
+        if !vrs.is_empty() {
+            self.outputs_stale = true;
+        }
+        Status::Ok
+    }
+
+    /// [`set`](Self::set) of a batch that is refused or tunes a parameter (rare: out of line).
+    #[inline(never)]
+    fn set_generally<T: Copy>(&mut self, function: &str, var_type: VarType, vrs: &[u32], input: &[T], convert: impl Fn(T) -> f64) -> Status {
         let initialized = self.phase.initialized();
         // A parameter set after initialisation is a tuning, which the model may refuse.
         let mut tunes = false;
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let v = match self.lookup(function, vr, var_type) {
-                Ok(Slot::Variable(v)) => v,
-                Ok(Slot::Time) => {
-                    return self.refuse(function, &format!("cannot set time (value reference {vr}): it is the independent variable, advanced by {}", self.function("DoStep")))
-                }
+        for (&vr, &x) in vrs.iter().zip(input) {
+            let value = convert(x);
+            let v = match self.settable(function, var_type, vr, value) {
+                Ok(v) => v,
                 Err(status) => return status,
             };
-            let allowed = if initialized { v.settable_after_init() } else { v.settable_before_init() };
-            if !allowed {
-                let why = match v.causality {
-                    Causality::Output => "it is an output".to_string(),
-                    Causality::Local => "it is a calculated local".to_string(),
-                    _ => format!("it is a fixed parameter and the instance is in state {}", (self.api.state_name)(self.phase)),
-                };
-                return self.refuse(function, &format!("cannot set {} (value reference {vr}): {why}", v.name));
-            }
-            if !value.is_finite() {
-                return self.refuse(function, &format!("{} = {value} is not finite; value not changed", v.name));
-            }
             tunes |= initialized && v.causality == Causality::Parameter;
         }
-        // Only a tuning (rare) keeps the old values, to put them back if the model refuses.
+        // Only a tuning keeps the old values, to put them back if the model refuses.
         let previous = tunes.then(|| self.values.clone());
-        for (&vr, &value) in vrs.iter().zip(values) {
-            self.values[vr as usize] = value;
+        for (&vr, &x) in vrs.iter().zip(input) {
+            self.values[vr as usize] = convert(x);
         }
         if let (Some(previous), Some(model)) = (previous, self.model.as_mut()) {
             if let Err(message) = model.retune(&self.values) {
@@ -333,21 +397,44 @@ impl<M: Model> Core<M> {
         Status::Ok
     }
 
-    pub fn do_step(&mut self, function: &str, communication_point: f64, step: f64) -> Status {
-        if !(step.is_finite() && step > 0.0) {
-            return self.refuse(function, &format!("communicationStepSize = {step} must be finite and > 0"));
+    /// The variable behind `vr` if `value` may be stored there now, or the refusal saying why not.
+    fn settable(&self, function: &str, var_type: VarType, vr: u32, value: f64) -> Result<&'static Variable, Status> {
+        let v = match self.lookup(function, vr, var_type) {
+            Ok(Slot::Variable(v)) => v,
+            Ok(Slot::Time) => {
+                return Err(self.refuse(function, &format!("cannot set time (value reference {vr}): it is the independent variable, advanced by {}", self.function("DoStep"))))
+            }
+            Err(status) => return Err(status),
+        };
+        let allowed = if self.phase.initialized() { v.settable_after_init() } else { v.settable_before_init() };
+        if !allowed {
+            let why = match v.causality {
+                Causality::Output => "it is an output".to_string(),
+                Causality::Local => "it is a calculated local".to_string(),
+                _ => format!("it is a fixed parameter and the instance is in state {}", (self.api.state_name)(self.phase)),
+            };
+            return Err(self.refuse(function, &format!("cannot set {} (value reference {vr}): {why}", v.name)));
         }
-        let tolerance = TIME_TOLERANCE * self.time.abs().max(1.0);
-        if !communication_point.is_finite() || (communication_point - self.time).abs() > tolerance {
-            return self.refuse(function, &format!(
-                "currentCommunicationPoint = {communication_point} does not match the instance's time {}",
-                self.time
-            ));
+        if !value.is_finite() {
+            return Err(self.refuse(function, &format!("{} = {value} is not finite; value not changed", v.name)));
+        }
+        Ok(v)
+    }
+
+    /// Advances the model by `step` from `communication_point`, which must be the instance's time.
+    /// Always inlined: it is each fmiDoStep's body (see [`get`](Self::get)).
+    #[inline(always)]
+    pub fn do_step(&mut self, function: &str, communication_point: f64, step: f64) -> Status {
+        if !is_positive_finite(step) {
+            return self.refuse_step_size(function, step);
+        }
+        if !communication_point.is_finite() || (communication_point - self.time).abs() > tolerance(self.time) {
+            return self.refuse_communication_point(function, communication_point);
         }
         if let Some(stop) = self.stop_time {
             let end = communication_point + step;
-            if end > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
-                return self.refuse(function, &format!("the step ends at t = {end}, after stopTime = {stop}"));
+            if end > stop + tolerance(stop) {
+                return self.refuse_after_stop(function, end, stop);
             }
         }
         let Some(model) = self.model.as_mut() else {
@@ -363,18 +450,44 @@ impl<M: Model> Core<M> {
                 self.outputs_stale = true;
                 if raised { Status::Warning } else { Status::Ok }
             }
-            Err(e) if e.refused => {
-                self.refuse(function, &format!("{}; nothing changed, the instance is still at t = {}", e.message, self.time))
-            }
-            Err(e) => {
-                self.phase = Phase::Error;
-                let (reset, free) = (self.function("Reset"), self.function("FreeInstance"));
-                self.refuse(function, &format!(
-                    "{}; the instance is now in the Error state (call {reset} or {free})",
-                    e.message
-                ))
-            }
+            Err(e) => self.step_failed(function, e),
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_step_size(&self, function: &str, step: f64) -> Status {
+        self.refuse(function, &format!("communicationStepSize = {step} must be finite and > 0"))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_communication_point(&self, function: &str, communication_point: f64) -> Status {
+        self.refuse(function, &format!(
+            "currentCommunicationPoint = {communication_point} does not match the instance's time {}",
+            self.time
+        ))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_after_stop(&self, function: &str, end: f64, stop: f64) -> Status {
+        self.refuse(function, &format!("the step ends at t = {end}, after stopTime = {stop}"))
+    }
+
+    /// The model did not step: refused (nothing changed) or failed (the instance is in Error).
+    #[cold]
+    #[inline(never)]
+    fn step_failed(&mut self, function: &str, e: StepError) -> Status {
+        if e.refused {
+            return self.refuse(function, &format!("{}; nothing changed, the instance is still at t = {}", e.message, self.time));
+        }
+        self.phase = Phase::Error;
+        let (reset, free) = (self.function("Reset"), self.function("FreeInstance"));
+        self.refuse(function, &format!(
+            "{}; the instance is now in the Error state (call {reset} or {free})",
+            e.message
+        ))
     }
 
     /// Everything that determines the future, for fmiGetFMUState.
@@ -432,5 +545,18 @@ impl<M: Model> Core<M> {
         self.model = model;
         self.outputs_stale = true;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_positive_finite;
+
+    #[test]
+    fn positive_finite_is_finite_and_above_zero() {
+        let cases = [0.0, -0.0, f64::MIN_POSITIVE, 5e-324, 1e-3, 1.0, f64::MAX, f64::INFINITY, -f64::INFINITY, f64::NAN, -f64::NAN, -1.0, -5e-324, f64::MIN];
+        for x in cases {
+            assert_eq!(is_positive_finite(x), x.is_finite() && x > 0.0, "{x:e}");
+        }
     }
 }

@@ -32,6 +32,7 @@ impl<M: Model, X> Handle<M, X> {
     ///
     /// # Safety
     /// `pointer` must be null or a pointer returned by [`Handle::into_raw`] and not yet freed.
+    #[inline(always)]
     pub unsafe fn from_raw<'a>(pointer: *mut c_void) -> Option<&'a mut Self> {
         if pointer.is_null() {
             return None;
@@ -53,7 +54,9 @@ impl<M: Model, X> Handle<M, X> {
 
 /// Runs `body` on the instance if the call is legal in its phase; a panic becomes an error
 /// and puts the instance in the Error state, with a message. A pointer that is not a live
-/// instance gets an error (there is no logger to tell).
+/// instance gets an error (there is no logger to tell). Always inlined, so that each exported
+/// function is one frame around its body.
+#[inline(always)]
 pub fn guarded<M: Model, X>(
     pointer: *mut c_void,
     function: &str,

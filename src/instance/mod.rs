@@ -10,6 +10,7 @@ pub mod handle;
 pub mod logger;
 pub mod model_exchange;
 pub mod phase;
+pub mod references;
 pub mod snapshot;
 pub mod state_calls;
 pub mod status;
