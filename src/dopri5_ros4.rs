@@ -82,12 +82,16 @@ impl<const N: usize> Dopri5Ros4<N> {
     ///
     /// Panics unless `tolerance` is finite and > 0 and every `scale[i]` is finite and > 0.
     pub fn new(tolerance: f64, scale: [f64; N]) -> Self {
-        assert!(tolerance.is_finite() && tolerance > 0.0, "tolerance = {tolerance} must be finite and > 0");
-        if let Err(message) = check_scale(&scale) {
-            panic!("{message}");
+        Self::try_new(tolerance, scale).unwrap_or_else(|message| panic!("{message}"))
+    }
+
+    /// [`new`](Self::new), with a message instead of a panic for a bad tolerance or scale.
+    pub fn try_new(tolerance: f64, scale: [f64; N]) -> Result<Self, String> {
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(format!("tolerance = {tolerance} must be finite and > 0"));
         }
-        Dopri5Ros4 {
-            tolerance,
+        check_scale(&scale)?;
+        Ok(Dopri5Ros4 {            tolerance,
             scale,
             suggested_step: None,
             previous_error: 1e-4,
@@ -96,7 +100,7 @@ impl<const N: usize> Dopri5Ros4<N> {
             jacobian_evaluations: 0,
             stiff_steps: 0,
             carry: None,
-        }
+        })
     }
 
     pub fn tolerance(&self) -> f64 {

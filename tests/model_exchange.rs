@@ -405,3 +405,12 @@ fn fmi3_model_exchange_functions_round_trip() {
         f3::free_instance::<M>(c);
     }
 }
+
+/// Parameters each valid on their own whose integrator error scale overflows (T_s/sigma0 = inf)
+/// are refused with a message, not a panic (a fuzzer found the panic, caught at the C boundary).
+#[test]
+fn an_overflowing_error_scale_is_refused_with_a_message() {
+    let extreme = values(&[(Var::sigma0, 1e-310), (Var::T_c, 1.0), (Var::T_s, 1e10)]);
+    let message = LuGreBallScrew::new(&extreme, 0.0).err().expect("refused");
+    assert!(message.contains("unusable error scale") && message.contains("scale[2] = inf"), "{message}");
+}

@@ -92,7 +92,10 @@ impl Model for LuGreBallScrew {
                 state.position, state.velocity, state.bristle_deflection
             )
         })?;
-        Ok(LuGreBallScrew { integrator: Dopri5Ros4::new(tolerance, plant.state_scale()), plant, state, encoder_counts })
+        // The error scale [1, qdot_s, T_s/sigma0] overflows for extreme (valid) parameters.
+        let integrator = Dopri5Ros4::try_new(tolerance, plant.state_scale())
+            .map_err(|why| format!("these parameters give the integrator an unusable error scale [1, qdot_s, T_s/sigma0]: {why}"))?;
+        Ok(LuGreBallScrew { integrator, plant, state, encoder_counts })
     }
 
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
