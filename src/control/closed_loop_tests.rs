@@ -231,6 +231,34 @@ fn non_finite_state_is_reported_and_state_kept() {
     assert_eq!(format!("{:?}", ctrl), before);
 }
 
+/// A sample that overflows a state leaves the controller as it was in every mode and with
+/// every velocity source, once the estimators have moved (the map and the velocity source
+/// advance in place and are put back).
+#[test]
+fn a_failed_sample_leaves_every_mode_as_it_was() {
+    let ext = ReferenceSample::default();
+    for velocity_source in 0..=2 {
+        for mode in 0..=5 {
+            let params = ControllerParams { mode, velocity_source, ..Default::default() };
+            let mut ctrl = FrictionController::new(params).unwrap();
+            for k in 0..50 {
+                ctrl.advance_sample(k as f64 * 0.004, 1e-4 * k as f64, 1e-3, &ext).unwrap();
+            }
+            // Phi*s grows as qdot^2 and overflows the observer's w, at the first sample of a
+            // jump of q (the velocity observer's estimate lags it by one).
+            let err = (50..53)
+                .find_map(|k| {
+                    let before = format!("{ctrl:?}");
+                    let err = ctrl.advance_sample(k as f64 * 0.004, 1e151, 1e200, &ext).err()?;
+                    assert_eq!(format!("{ctrl:?}"), before, "mode {mode}, velocity_source {velocity_source}");
+                    Some(err)
+                })
+                .expect("a state overflows");
+            assert!(err.contains("became non-finite"), "mode {mode}, velocity_source {velocity_source}: {err}");
+        }
+    }
+}
+
 /// Eq. 13: with the exact nominal model and the true friction torque fed to eq. 11, the loop
 /// obeys `J*sdot = -beta*s`, so `s(t) = s(0)*exp(-beta*t/J)`. Continuous time (law inside RK4).
 #[test]

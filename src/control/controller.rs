@@ -382,10 +382,24 @@ impl FrictionController {
         self.evaluate_at_state(t, q, self.velocity.estimate(q, qdot), external)
     }
 
+    /// [`evaluate`](Self::evaluate) written over `evaluation`, in place: an evaluation is large,
+    /// and the FMU keeps the one it serves each sample.
+    #[inline]
+    pub fn evaluate_into(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample, evaluation: &mut Evaluation) {
+        *evaluation = self.law(t, q, self.velocity.estimate(q, qdot), external);
+    }
+
     /// The law at the shaft state (`q`, `qdot`) given as is, bypassing the velocity source (the
     /// computation delay evaluates it at a predicted state); changes nothing.
-    #[inline]
+    #[inline(never)] // the one copy of the law for every caller but evaluate_into
     pub fn evaluate_at_state(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> Evaluation {
+        self.law(t, q, qdot, external)
+    }
+
+    /// [`evaluate_at_state`](Self::evaluate_at_state), inlined where it is written to a place
+    /// that is not a local (the FMU's served evaluation) so that it is built there, not copied.
+    #[inline(always)]
+    fn law(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> Evaluation {
         let nominal = &self.params.nominal;
         let reference = self.reference.sample(t, *external);
         let error = tracking_error(&reference, q, qdot);
@@ -447,39 +461,29 @@ impl FrictionController {
         }
     }
 
-    /// The law at time `t` for the measured position `q` (rad) and velocity `qdot` (rad/s), with
-    /// `external` used as the reference when `reference = 0`. Does not change any state.
     /// Names the first internal state that is not finite.
     pub fn check_finite(&self) -> Result<(), &'static str> {
-        self.check_states(true)
-    }
-
-    /// As [`check_finite`](Self::check_finite), for the states a sample of this mode advances
-    /// (the others keep the finite values they were built, tuned or restored with), and
-    /// branch-free where the states are arrays: it runs once per sample.
-    fn check_states(&self, all: bool) -> Result<(), &'static str> {
-        let mode = self.mode;
         if !self.surface.error_integral().is_finite() {
             Err("integral of e")
         } else if !self.observer.auxiliary().is_finite() {
             Err("observer state w")
-        } else if (all || mode.uses_approximation_error()) && !self.approximation.estimate().is_finite() {
+        } else if !self.approximation.estimate().is_finite() {
             Err("U_hat")
-        } else if (all || mode == Mode::SmcDob) && !self.disturbance_observer.estimate().is_finite() {
+        } else if !self.disturbance_observer.estimate().is_finite() {
             Err("disturbance observer estimate")
-        } else if (all || mode == Mode::Pid) && !self.pid.error_integral().is_finite() {
+        } else if !self.pid.error_integral().is_finite() {
             Err("PID integral")
-        } else if (all || mode == Mode::SobMap) && !self.map.is_finite() {
+        } else if !self.map.is_finite() {
             Err("friction map")
         } else if !self.velocity.is_finite() {
             Err("velocity estimator")
-        } else if all || mode.uses_estimators() {
-            self.rfnn.check_finite()
         } else {
-            Ok(())
+            self.rfnn.check_finite()
         }
     }
 
+    /// The law at time `t` for the measured position `q` (rad) and velocity `qdot` (rad/s), with
+    /// `external` used as the reference when `reference = 0`. Does not change any state.
     #[inline]
     pub fn control(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> ControlOutput {
         self.evaluate(t, q, qdot, external).output
@@ -499,7 +503,6 @@ impl FrictionController {
         let evaluation = self.evaluate(t, q, qdot, external);
         self.commit(t, &evaluation, evaluation.output.u, evaluation.output.u_unsaturated)
     }
-
 
     /// The friction torque the velocity observer is told (N.m): the LuGre estimate
     /// `T_z_hat = Phi(qdot_hat)*z_hat` (eqs. 7, 20, 37) in the modes that compensate it (1, 2, 5),
@@ -530,7 +533,8 @@ impl FrictionController {
 
     /// Advances every state by one sample from `ev`, an [`evaluate`](Self::evaluate) of this
     /// state at `t`, with `applied_torque` fed to the observer and `applied_unsaturated` (the law
-    /// behind the applied torque) deciding the anti-windup. Returns `ev`'s output.
+    /// behind the applied torque) deciding the anti-windup. Returns `ev`'s output. On error (a
+    /// non-finite law or state) the controller is unchanged and the message names what failed.
     #[inline]
     pub fn commit(
         &mut self,
@@ -539,15 +543,14 @@ impl FrictionController {
         applied_torque: f64,
         applied_unsaturated: f64,
     ) -> Result<ControlOutput, String> {
-        let mut next = *self;
-        let out = next.advance(t, ev, applied_torque, applied_unsaturated)?;
-        *self = next;
-        Ok(out)
+        self.advance(t, ev, applied_torque, applied_unsaturated)?;
+        Ok(ev.output)
     }
 
-    /// [`commit`](Self::commit) in place, without the copy that keeps the state on error: on
-    /// error the controller is partly advanced and must be discarded (the FMU's doStep works on
-    /// a copy of its controller and keeps it only when every sample succeeded).
+    /// [`commit`](Self::commit) without its output: every state advances in a copy, and the
+    /// copies replace the states only once all of them are finite (the friction map, the
+    /// velocity source and the RFNN, last, advance in place and keep a copy of what they change
+    /// instead), so that a failed sample changes nothing.
     #[inline]
     pub fn advance(
         &mut self,
@@ -555,7 +558,7 @@ impl FrictionController {
         ev: &Evaluation,
         applied_torque: f64,
         applied_unsaturated: f64,
-    ) -> Result<ControlOutput, String> {
+    ) -> Result<(), String> {
         let h = self.params.sample_period;
         let u_max = self.params.u_max;
         let out = &ev.output;
@@ -567,8 +570,10 @@ impl FrictionController {
             ));
         }
         let mode = self.mode;
-        self.surface.advance(&ev.error, h, applied_unsaturated, u_max);
-        self.observer.advance(&ObserverInputs {
+        let mut surface = self.surface;
+        surface.advance(&ev.error, h, applied_unsaturated, u_max);
+        let mut observer = self.observer;
+        observer.advance(&ObserverInputs {
             velocity: ev.velocity,
             error: out.e,
             error_rate: out.edot,
@@ -580,32 +585,76 @@ impl FrictionController {
             lumped_uncertainty: out.t_d_hat + out.t_map,
             approximation_error: out.u_hat,
         });
+        let mut approximation = self.approximation;
         if mode.uses_approximation_error() {
-            self.approximation.advance(out.s, h, applied_unsaturated, u_max);
+            approximation.advance(out.s, h, applied_unsaturated, u_max);
         }
-        match (mode, ev.map_point) {
-            (Mode::SmcDob, _) => self.disturbance_observer.advance(ev.velocity, applied_torque),
-            (Mode::Pid, _) => self.pid.advance(&ev.error, h, applied_unsaturated, u_max),
+        // The mode's own estimator, if it has one.
+        let disturbance_observer = (mode == Mode::SmcDob).then(|| {
+            let mut observer = self.disturbance_observer;
+            observer.advance(ev.velocity, applied_torque);
+            observer
+        });
+        let pid = (mode == Mode::Pid).then(|| {
+            let mut pid = self.pid;
+            pid.advance(&ev.error, h, applied_unsaturated, u_max);
+            pid
+        });
+        // The map in place (its tables are large), with a copy of what it changes to put back.
+        let map_before = match (mode, ev.map_point) {
             (Mode::SobMap, Some(point)) => {
+                let before = self.map.checkpoint(&point);
                 if integration_allowed(applied_unsaturated, u_max, out.u_hat) {
                     self.map.learn(&point, out.u_hat, h);
                 }
                 self.map.follow(&point);
+                Some(before)
             }
-            _ => {}
-        }
+            _ => None,
+        };
         // The velocity source takes in the measured position, the applied torque and the
-        // friction model's estimate ([`velocity_model_friction`]).
-        self.velocity.advance(ev.position, applied_torque, self.velocity_model_friction(out));
-        if self.mode.uses_estimators() {
+        // friction model's estimate ([`velocity_model_friction`]); in place too, with a copy.
+        let velocity_before = match self.velocity {
+            VelocityEstimator::Input => None,
+            velocity => {
+                let friction = self.velocity_model_friction(out);
+                self.velocity.advance(ev.position, applied_torque, friction);
+                Some(velocity)
+            }
+        };
+        // In the order of check_finite; the states a mode does not advance are as they were,
+        // finite.
+        let non_finite = if !surface.error_integral().is_finite() {
+            Some("integral of e")
+        } else if !observer.auxiliary().is_finite() {
+            Some("observer state w")
+        } else if !approximation.estimate().is_finite() {
+            Some("U_hat")
+        } else if !disturbance_observer.is_none_or(|observer| observer.estimate().is_finite()) {
+            Some("disturbance observer estimate")
+        } else if !pid.is_none_or(|pid| pid.error_integral().is_finite()) {
+            Some("PID integral")
+        } else if map_before.is_some() && !self.map.is_finite() {
+            Some("friction map")
+        } else if velocity_before.is_some() && !self.velocity.is_finite() {
+            Some("velocity estimator")
+        } else if mode.uses_estimators() {
             let delta = match self.rfnn.config.signal {
                 LearningSignal::TrackingError => out.e,
                 LearningSignal::SlidingVariable => out.s,
             };
             let learn = integration_allowed(applied_unsaturated, u_max, delta);
-            self.rfnn.end_sample(&ev.rfnn_pass, delta, h, learn);
-        }
-        if let Err(state) = self.check_states(false) {
+            self.rfnn.end_sample(&ev.rfnn_pass, delta, h, learn).err()
+        } else {
+            None
+        };
+        if let Some(state) = non_finite {
+            if let Some(before) = map_before {
+                self.map.restore(&before);
+            }
+            if let Some(before) = velocity_before {
+                self.velocity = before;
+            }
             return Err(format!(
                 "controller state {state} became non-finite at t = {t:?} (q = {:?}, qdot = {:?}, u = {:?})",
                 ev.position,
@@ -613,6 +662,16 @@ impl FrictionController {
                 out.u
             ));
         }
-        Ok(*out)
+        self.surface = surface;
+        // w alone: the rest of the observer is its constants.
+        self.observer.set_auxiliary(observer.auxiliary());
+        self.approximation = approximation;
+        if let Some(observer) = disturbance_observer {
+            self.disturbance_observer = observer;
+        }
+        if let Some(pid) = pid {
+            self.pid = pid;
+        }
+        Ok(())
     }
 }

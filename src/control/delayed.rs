@@ -60,8 +60,9 @@ impl ComputationDelay {
 
     /// One sample at `t` with the measurement (q, qdot) and reference inputs of that instant:
     /// advances `controller` and computes the command for `t_next`, which it returns. On error
-    /// (a non-finite law or state) this predictor is unchanged, `controller` is partly advanced
-    /// and must be discarded ([`FrictionController::advance`]), and the message names what failed.
+    /// (a non-finite law or state) this predictor is unchanged and the message names what failed;
+    /// so is `controller`, unless it was the law at the predicted state that failed, after the
+    /// controller advanced (the caller then puts it back).
     pub fn sample(
         &mut self,
         controller: &mut FrictionController,
@@ -73,7 +74,8 @@ impl ComputationDelay {
     ) -> Result<ControlOutput, String> {
         let applied = self.command;
         let measured = controller.evaluate(t, q, qdot, external);
-        let at_measurement = controller.advance(t, &measured, applied.u, applied.u_unsaturated)?;
+        controller.advance(t, &measured, applied.u, applied.u_unsaturated)?;
+        let at_measurement = measured.output();
         // The model's disturbance d = Phi*z + T_d: only used before one has been measured.
         let model_disturbance = at_measurement.t_z_hat + at_measurement.t_d_hat + at_measurement.u_hat;
         let mut predictor = self.predictor;

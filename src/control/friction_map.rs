@@ -113,6 +113,17 @@ impl MapPoint {
     }
 }
 
+/// What [`learn`](FrictionMap::learn) and [`follow`](FrictionMap::follow) change at a point, kept
+/// to put back ([`FrictionMap::checkpoint`]).
+#[derive(Clone, Copy, Debug)]
+pub struct MapCheckpoint {
+    table: usize,
+    node: usize,
+    weights: [f64; 2],
+    scale: f64,
+    desired: Option<DesiredMotion>,
+}
+
 /// The desired motion at the last sample the map followed.
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 struct DesiredMotion {
@@ -155,7 +166,7 @@ impl FrictionMap {
 
     /// Where the map is read for the reference `reference`, one sample after the last one
     /// [`follow`](Self::follow)ed (or at the start).
-    #[inline]
+    #[inline(always)] // into the law, which would otherwise spill its values around the call
     pub fn locate(&self, reference: &ReferenceSample) -> MapPoint {
         let (v, a) = (reference.velocity, reference.acceleration);
         let p = &self.nominal;
@@ -216,6 +227,28 @@ impl FrictionMap {
         self.desired = Some(DesiredMotion { velocity: point.velocity, deflection: point.deflection });
     }
 
+    /// A copy of what a sample at `point` changes, for [`restore`](Self::restore).
+    #[inline]
+    pub fn checkpoint(&self, point: &MapPoint) -> MapCheckpoint {
+        let row = &self.weights[point.table];
+        MapCheckpoint {
+            table: point.table,
+            node: point.node,
+            weights: [row[point.node], row[point.node + 1]],
+            scale: self.scale,
+            desired: self.desired,
+        }
+    }
+
+    /// Puts back what a sample changed since `checkpoint`.
+    #[inline]
+    pub fn restore(&mut self, checkpoint: &MapCheckpoint) {
+        let row = &mut self.weights[checkpoint.table];
+        [row[checkpoint.node], row[checkpoint.node + 1]] = checkpoint.weights;
+        self.scale = checkpoint.scale;
+        self.desired = checkpoint.desired;
+    }
+
     /// The tables, for reports: theta[negative][node].
     pub fn weights(&self) -> &[[f64; NODES]; TABLES] {
         &self.weights
@@ -269,6 +302,24 @@ mod tests {
         m.weights[0][3] = 3.0;
         assert!((m.table_value(&m.locate(&at(node(2.25), 1.0))) - 1.5).abs() < 1e-12);
         assert_eq!(m.table_value(&m.locate(&at(-node(2.25), -1.0))), 0.0);
+    }
+
+    #[test]
+    fn restore_undoes_a_sample() {
+        let mut m = map();
+        for k in 0..50 {
+            let point = m.locate(&at(0.001 * k as f64, 0.1));
+            m.learn(&point, 0.01, 0.004);
+            m.follow(&point);
+        }
+        let before = m;
+        let point = m.locate(&at(-0.03, 0.0));
+        let checkpoint = m.checkpoint(&point);
+        m.learn(&point, f64::INFINITY, 0.004);
+        m.follow(&point);
+        assert!(!m.is_finite());
+        m.restore(&checkpoint);
+        assert_eq!(m, before);
     }
 
     #[test]

@@ -182,18 +182,18 @@ impl Rfnn {
             x[0] + self.recurrent_weights[0] * previous[0],
             x[1] + self.recurrent_weights[1] * previous[1],
         ];
-        let mut rules = [0.0; RULES];
-        let mut output = 0.0;
-        for (k, rule) in rules.iter_mut().enumerate() {
-            let mut exponent = 0.0;
+        // The exponents of all rules, then their exponentials: no value of the first loop has
+        // to be kept across the calls of exp.
+        let mut exponents = [0.0; RULES];
+        for (k, exponent) in exponents.iter_mut().enumerate() {
             for (i, input) in inputs.iter().enumerate() {
                 let d = input - self.centres[i][k];
                 let sigma = self.widths[i][k];
-                exponent += d * d / (sigma * sigma);
+                *exponent += d * d / (sigma * sigma);
             }
-            *rule = (-exponent).exp();
-            output += self.output_weights[k] * *rule;
         }
+        let rules = exponents.map(|exponent| (-exponent).exp());
+        let output = rules.iter().zip(&self.output_weights).fold(0.0, |output, (rule, w)| output + w * rule);
         RfnnForward { previous, inputs, rules, output }
     }
 
@@ -220,43 +220,81 @@ impl Rfnn {
 
     /// Ends sample N: stores `O_i(N)` as the memory for the next pass and, if `learn`, applies the
     /// update `theta += h*lr_theta*delta*dT_d_hat/dtheta` (eqs. 30-33) to every parameter, all from
-    /// the pre-update values, then the clamps `sigma_ik >= 0.05`, `|r_i| <= 0.9`.
+    /// the pre-update values, then the clamps `sigma_ik >= 0.05`, `|r_i| <= 0.9`. If a new value
+    /// is not finite, changes nothing and names the first such parameter (or the memory).
     #[inline]
-    pub fn end_sample(&mut self, pass: &RfnnForward, delta: f64, h: f64, learn: bool) {
-        if learn {
-            let g = self.gradient(pass);
-            let rates = self.config.rates;
-            let (sw, sm, ss, sr) = (
-                h * rates.output_weight * delta,
-                h * rates.centre * delta,
-                h * rates.width * delta,
-                h * rates.recurrent * delta,
-            );
+    pub fn end_sample(&mut self, pass: &RfnnForward, delta: f64, h: f64, learn: bool) -> Result<(), &'static str> {
+        if !learn {
+            if !all_finite(&pass.inputs) {
+                return Err(MEMORY);
+            }
+            self.memory = pass.inputs;
+            return Ok(());
+        }
+        let mut g = self.gradient(pass);
+        let rates = self.config.rates;
+        let (sw, sm, ss, sr) = (
+            h * rates.output_weight * delta,
+            h * rates.centre * delta,
+            h * rates.width * delta,
+            h * rates.recurrent * delta,
+        );
+        // In place; each gradient component takes the value it updated, to be put back if a
+        // new value is not finite.
+        for k in 0..RULES {
+            let w = self.output_weights[k];
+            self.output_weights[k] = w + sw * g.output_weights[k];
+            g.output_weights[k] = w;
+        }
+        for i in 0..INPUTS {
             for k in 0..RULES {
-                self.output_weights[k] += sw * g.output_weights[k];
+                let (m, sigma) = (self.centres[i][k], self.widths[i][k]);
+                self.centres[i][k] = m + sm * g.centres[i][k];
+                self.widths[i][k] = (sigma + ss * g.widths[i][k]).max(MIN_WIDTH);
+                (g.centres[i][k], g.widths[i][k]) = (m, sigma);
             }
-            for i in 0..INPUTS {
-                for k in 0..RULES {
-                    self.centres[i][k] += sm * g.centres[i][k];
-                    self.widths[i][k] = (self.widths[i][k] + ss * g.widths[i][k]).max(MIN_WIDTH);
-                }
-                self.recurrent_weights[i] = (self.recurrent_weights[i] + sr * g.recurrent_weights[i])
-                    .clamp(-MAX_RECURRENT_WEIGHT, MAX_RECURRENT_WEIGHT);
-            }
+            let r = self.recurrent_weights[i];
+            self.recurrent_weights[i] = (r + sr * g.recurrent_weights[i]).clamp(-MAX_RECURRENT_WEIGHT, MAX_RECURRENT_WEIGHT);
+            g.recurrent_weights[i] = r;
+        }
+        let parts = [
+            &self.output_weights[..],
+            self.centres.as_flattened(),
+            self.widths.as_flattened(),
+            &self.recurrent_weights,
+            &pass.inputs,
+        ];
+        if !parts.iter().fold(true, |finite, part| finite & all_finite(part)) {
+            let name = first_non_finite(parts);
+            self.output_weights = g.output_weights;
+            self.centres = g.centres;
+            self.widths = g.widths;
+            self.recurrent_weights = g.recurrent_weights;
+            return Err(name);
         }
         self.memory = pass.inputs;
+        Ok(())
     }
 
     /// Whether every parameter and the memory are finite; on failure names the first bad one.
     pub fn check_finite(&self) -> Result<(), &'static str> {
-        // The usual case in one pass; the names only when something is not finite.
-        let all = [&self.output_weights[..], self.centres.as_flattened(), self.widths.as_flattened(), &self.recurrent_weights, &self.memory];
-        if all.iter().all(|part| all_finite(part)) {
-            return Ok(());
+        let parts = [&self.output_weights[..], self.centres.as_flattened(), self.widths.as_flattened(), &self.recurrent_weights, &self.memory];
+        if parts.iter().all(|part| all_finite(part)) {
+            Ok(())
+        } else {
+            Err(first_non_finite(parts))
         }
-        let names = ["RFNN output weights", "RFNN membership centres", "RFNN membership widths", "RFNN recurrent weights", "RFNN recurrent memory"];
-        Err(all.iter().zip(names).find(|(part, _)| !all_finite(part)).map_or("RFNN", |(_, name)| name))
     }
+}
+
+const MEMORY: &str = "RFNN recurrent memory";
+
+/// The name of the first of the output weights, centres, widths, recurrent weights and memory
+/// with a value that is not finite.
+#[cold]
+fn first_non_finite(parts: [&[f64]; 5]) -> &'static str {
+    let names = ["RFNN output weights", "RFNN membership centres", "RFNN membership widths", "RFNN recurrent weights", MEMORY];
+    parts.iter().zip(names).find(|(part, _)| !all_finite(part)).map_or("RFNN", |(_, name)| name)
 }
 
 #[cfg(test)]
@@ -339,6 +377,30 @@ mod tests {
     }
 
     #[test]
+    fn a_step_to_a_non_finite_value_changes_nothing() {
+        let net = perturbed(5);
+        let pass = net.forward(4e-4, -3e-3);
+        // Only r learns, infinitely fast, from a zero memory: inf*0 = NaN.
+        let mut recurrent = net;
+        recurrent.config.rates = LearningRates { output_weight: 0.0, centre: 0.0, width: 0.0, recurrent: f64::MAX };
+        let mut from_zero = pass;
+        from_zero.previous[0] = 0.0;
+        let mut memory = pass;
+        memory.inputs[1] = f64::INFINITY;
+        for (mut n, pass, delta, learn, name) in [
+            (net, pass, f64::NAN, true, "RFNN output weights"),
+            (net, pass, f64::MAX, true, "RFNN output weights"),
+            (recurrent, from_zero, f64::MAX, true, "RFNN recurrent weights"),
+            (net, memory, 1e-3, true, "RFNN membership centres"),
+            (net, memory, 1e-3, false, "RFNN recurrent memory"),
+        ] {
+            let before = n;
+            assert_eq!(n.end_sample(&pass, delta, 1.0, learn), Err(name));
+            assert_eq!(n, before, "{name}");
+        }
+    }
+
+    #[test]
     fn learning_step_is_gradient_ascent_on_t_times_delta() {
         // For a small step, T_d_hat changes by about h*delta*sum lr*(dT/dtheta)^2 >= 0 in the
         // direction of delta: the update raises T_d_hat when e > 0 (the shaft lags, more torque).
@@ -350,7 +412,7 @@ mod tests {
         let h = 1e-9;
         for delta in [1.0, -1.0] {
             let mut learned = net;
-            learned.end_sample(&pass, delta, h, true);
+            learned.end_sample(&pass, delta, h, true).unwrap();
             learned.memory = net.memory; // compare at the same memory
             let change = learned.forward(e, edot).output - pass.output;
             let sq = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
@@ -391,7 +453,7 @@ mod tests {
                 let t = k as f64 * 0.004;
                 let (e, edot) = (1e-3 * (3.0 * t).sin(), 3e-3 * (3.0 * t).cos());
                 let pass = n.forward(e, edot);
-                n.end_sample(&pass, e, 0.004, true);
+                n.end_sample(&pass, e, 0.004, true).unwrap();
             }
             n
         };
@@ -418,7 +480,7 @@ mod tests {
             let e = 2e-3 * (1.7 * t).sin();
             let edot = 2e-2 * (2.3 * t).cos();
             let pass = n.forward(e, edot);
-            n.end_sample(&pass, if k % 2 == 0 { 1.0 } else { -1.0 }, 0.004, true);
+            n.end_sample(&pass, if k % 2 == 0 { 1.0 } else { -1.0 }, 0.004, true).unwrap();
             assert!(n.widths.iter().flatten().all(|&s| s >= MIN_WIDTH), "width below clamp");
             assert!(n.recurrent_weights.iter().all(|r| r.abs() <= MAX_RECURRENT_WEIGHT));
         }
@@ -432,7 +494,7 @@ mod tests {
         let mut n = Rfnn::new(config(), 0);
         let before = n;
         let pass = n.forward(1e-3, 0.0);
-        n.end_sample(&pass, 1.0, 0.004, false);
+        n.end_sample(&pass, 1.0, 0.004, false).unwrap();
         assert_eq!(n.output_weights, before.output_weights);
         assert_eq!(n.memory, [1.0 + before.recurrent_weights[0] * 0.0, 0.0]);
         let pass2 = n.forward(0.0, 0.0);

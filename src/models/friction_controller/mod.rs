@@ -22,6 +22,7 @@ use crate::control::friction_map::FrictionMapConfig;
 use crate::control::pid::PidGains;
 use crate::control::reference::ReferenceSample;
 use crate::control::rfnn::LearningSignal;
+use crate::finite::all_finite;
 use crate::model::{Model, StepError, Warn};
 use crate::plant::BallScrew;
 
@@ -64,7 +65,9 @@ const MAX_SAMPLES_PER_STEP: f64 = 1e7;
 const SAME_INSTANT: f64 = 1e-9;
 
 fn same_instant(a: f64, b: f64) -> bool {
-    (a - b).abs() <= SAME_INSTANT * a.abs().max(b.abs()).max(1.0)
+    // f64::max but for NaN, which makes the left side NaN and the answer false either way.
+    let larger = |x: f64, y: f64| if x > y { x } else { y };
+    (a - b).abs() <= SAME_INSTANT * larger(larger(a.abs(), b.abs()), 1.0)
 }
 
 fn integer(name: &str, value: f64) -> Result<i32, String> {
@@ -118,6 +121,7 @@ fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
 
 /// The inputs q, qdot, q_ref, qdot_ref, qddot_ref.
 fn inputs(values: &[f64]) -> [f64; 5] {
+    let values = &values[..VARIABLES.len()]; // one bounds check for the five
     [Var::q, Var::qdot, Var::q_ref, Var::qdot_ref, Var::qddot_ref].map(|v| values[v.index()])
 }
 
@@ -142,37 +146,32 @@ impl FrictionController {
         self.start_time + k as f64 * self.controller.sample_period()
     }
 
-    /// The law at the due sample from inputs `x`, evaluated once per sample and input set.
-    fn serve(&mut self, x: [f64; 5]) -> ControlOutput {
-        let k = self.next_sample;
-        match &self.served {
-            Some(s) if s.sample == k && s.tuning == self.tuning && same_inputs(&s.inputs, &x) => {}
-            _ => {
-                let evaluation = evaluate(&self.controller, self.sample_time(k), &x);
-                self.served = Some(Served { sample: k, inputs: x, tuning: self.tuning, evaluation });
+    /// The law at the due sample, at `t_k`, from inputs `x`, evaluated once per sample and input
+    /// set.
+    fn serve(&mut self, t_k: f64, x: [f64; 5]) -> &ControlOutput {
+        let (k, tuning) = (self.next_sample, self.tuning);
+        match &mut self.served {
+            Some(s) if s.sample == k && s.tuning == tuning && same_inputs(&s.inputs, &x) => {}
+            // In place: the evaluation is large, and one is served every sample.
+            Some(s) => {
+                (s.sample, s.inputs, s.tuning) = (k, x, tuning);
+                self.controller.evaluate_into(t_k, x[0], x[1], &external_reference(&x), &mut s.evaluation);
             }
+            None => self.served = Some(Served { sample: k, inputs: x, tuning, evaluation: evaluate(&self.controller, t_k, &x) }),
         }
-        self.served.as_ref().map(|s| *s.evaluation.output()).unwrap_or_default()
+        match &self.served {
+            Some(served) => served.evaluation.output(),
+            None => unreachable!("served just now"),
+        }
     }
 
-    fn sample_due_now(&self) -> bool {
-        same_instant(self.sample_time(self.next_sample), self.time)
-    }
-
-    /// Sample `k` at `t_k` without delay: the states advance with the inputs `x` now. If u was
-    /// read at this instant (the usual case), the plant got that u: the observer is fed it and
-    /// it holds until the next sample, also when the inputs changed since. That change is the
-    /// Jacobi pattern (u read before the inputs of its instant were set), which is reported.
-    fn undelayed_sample(
-        served: &Option<Served>,
-        tuning: u32,
-        controller: &mut Controller,
-        k: u64,
-        t_k: f64,
-        x: &[f64; 5],
-        warn: &mut dyn Warn,
-    ) -> Result<ControlOutput, StepError> {
-        match served {
+    /// Sample `k` at `t_k` without delay: the states advance with the inputs `x` now, and its
+    /// output is held. If u was read at this instant (the usual case), the plant got that u: the
+    /// observer is fed it and it holds until the next sample, also when the inputs changed
+    /// since. That change is the Jacobi pattern (u read before the inputs of its instant were
+    /// set), which is reported. On error nothing changed.
+    fn undelayed_sample(&mut self, k: u64, t_k: f64, x: &[f64; 5], warn: &mut dyn Warn) -> Result<(), StepError> {
+        match &self.served {
             Some(s) if s.sample == k => {
                 let unchanged = same_inputs(&s.inputs, x);
                 if !unchanged {
@@ -181,63 +180,94 @@ impl FrictionController {
                     ));
                 }
                 let fresh;
-                let now = if unchanged && s.tuning == tuning {
+                let now = if unchanged && s.tuning == self.tuning {
                     &s.evaluation
                 } else {
-                    fresh = evaluate(controller, t_k, x);
+                    fresh = evaluate(&self.controller, t_k, x);
                     &fresh
                 };
-                let served = *s.evaluation.output();
-                controller.advance(t_k, now, served.u, now.output().u_unsaturated).map_err(StepError::from)?;
-                Ok(served)
+                let served = s.evaluation.output();
+                self.controller.advance(t_k, now, served.u, now.output().u_unsaturated).map_err(StepError::from)?;
+                self.held = Some(*served);
             }
             _ => {
-                let now = evaluate(controller, t_k, x);
-                let out = *now.output();
-                controller.advance(t_k, &now, out.u, out.u_unsaturated).map_err(StepError::from)
+                let now = evaluate(&self.controller, t_k, x);
+                let out = now.output();
+                self.controller.advance(t_k, &now, out.u, out.u_unsaturated).map_err(StepError::from)?;
+                self.held = Some(*out);
             }
         }
+        Ok(())
     }
-}
 
-impl FrictionController {
-    /// Every sample due in [time, end): those after `time` see the inputs held from `time`.
-    /// Advances the controller (and the delayed command) in place and returns the next sample
-    /// number and the held output; on error the controller and the delayed command are partly
-    /// advanced (the caller restores them).
-    fn run_samples(&mut self, x: &[f64; 5], time: f64, end: f64, warn: &mut dyn Warn) -> Result<(u64, Option<ControlOutput>), StepError> {
-        let mut next = self.next_sample;
-        let mut held = self.held;
-        loop {
-            let t_k = self.sample_time(next);
-            if t_k > end || same_instant(t_k, end) {
-                return Ok((next, held));
-            }
+    /// Whether sample time `t_k` falls before `end` (not at it): the samples of a step.
+    fn before(t_k: f64, end: f64) -> bool {
+        !(t_k > end || same_instant(t_k, end))
+    }
+
+    /// Every sample due in [time, end), the first at `t_k`: those after `time` see the inputs
+    /// held from `time`. Advances the controller (and the delayed command), the sample number and
+    /// the held output in place; on error the last sample changed nothing, the ones before it
+    /// stay done.
+    fn run_samples(&mut self, x: &[f64; 5], time: f64, end: f64, mut t_k: f64, warn: &mut dyn Warn) -> Result<(), StepError> {
+        while Self::before(t_k, end) {
+            let k = self.next_sample;
             if t_k > time && !same_instant(t_k, time) {
                 warn.warn(SLOW_MASTER, &format!(
                     "sample at t = {t_k} falls inside the communication step [{time}, {end}]: it uses the inputs of t = {time} (the master samples slower than sample_period = {})",
                     self.controller.sample_period()
                 ));
             }
-            let t_next = self.sample_time(next + 1);
-            let output = match self.delay.as_mut() {
+            let t_next = self.sample_time(k + 1);
+            match self.delay.as_mut() {
                 Some(delay) => {
                     // The command in force on [t_k, t_k+1); the sample computes the next one.
                     let acting = *delay.command();
                     let external = external_reference(x);
                     delay.sample(&mut self.controller, t_k, t_next, x[0], x[1], &external).map_err(StepError::from)?;
-                    acting
+                    self.held = Some(acting);
                 }
-                None => Self::undelayed_sample(&self.served, self.tuning, &mut self.controller, next, t_k, x, warn)?,
-            };
-            held = Some(output);
-            next += 1;
+                None => self.undelayed_sample(k, t_k, x, warn)?,
+            }
+            self.next_sample = k + 1;
+            t_k = t_next;
         }
+        Ok(())
     }
 }
 
+/// The outputs of a sample and their variables.
+fn served_outputs(output: &ControlOutput) -> [(Var, f64); 11] {
+    [
+        (Var::u, output.u),
+        (Var::q_d, output.q_d),
+        (Var::e, output.e),
+        (Var::s, output.s),
+        (Var::z_hat, output.z_hat),
+        (Var::T_z_hat, output.t_z_hat),
+        (Var::T_d_hat, output.t_d_hat),
+        (Var::U_hat, output.u_hat),
+        (Var::T_dob, output.t_dob),
+        (Var::T_map, output.t_map),
+        (Var::qdot_hat, output.qdot_hat),
+    ]
+}
+
+/// The error for an output at `time` that is not finite, naming the first.
+#[cold]
+fn non_finite_output(output: &ControlOutput, time: f64, values: &[f64]) -> String {
+    let served = served_outputs(output);
+    let (var, value) = served.iter().find(|(_, value)| !value.is_finite()).unwrap_or(&served[0]);
+    format!(
+        "output {} = {value:?} at t = {time:?} is not finite (inputs q = {:?}, qdot = {:?})",
+        VARIABLES[var.index()].name,
+        values[Var::q.index()],
+        values[Var::qdot.index()]
+    )
+}
+
 fn same_inputs(a: &[f64; 5], b: &[f64; 5]) -> bool {
-    a.map(f64::to_bits) == b.map(f64::to_bits)
+    a.iter().zip(b).fold(0, |differ, (a, b)| differ | (a.to_bits() ^ b.to_bits())) == 0
 }
 
 /// What evolves: the controller with its estimators and RFNN, the sample phase, the held outputs.
@@ -285,36 +315,25 @@ impl Model for FrictionController {
     }
 
     fn calculate_outputs(&mut self, values: &mut [f64]) -> Result<(), String> {
-        let output = match (self.held, self.delay) {
-            (Some(held), _) if !self.sample_due_now() => held,
+        let time = self.time;
+        let t_next = self.sample_time(self.next_sample);
+        let output = match (&self.held, &self.delay) {
+            (Some(held), _) if !same_instant(t_next, time) => held,
             // At a sample instant (or before the first sample), delayed: the command computed at
             // the previous sample, whatever the inputs now.
-            (_, Some(delay)) => *delay.command(),
+            (_, Some(delay)) => delay.command(),
             // Undelayed: the law from the inputs now.
-            (_, None) => self.serve(inputs(values)),
+            (_, None) => self.serve(t_next, inputs(values)),
         };
-        let served = [
-            (Var::u, output.u),
-            (Var::q_d, output.q_d),
-            (Var::e, output.e),
-            (Var::s, output.s),
-            (Var::z_hat, output.z_hat),
-            (Var::T_z_hat, output.t_z_hat),
-            (Var::T_d_hat, output.t_d_hat),
-            (Var::U_hat, output.u_hat),
-            (Var::T_dob, output.t_dob),
-            (Var::T_map, output.t_map),
-            (Var::qdot_hat, output.qdot_hat),
-        ];
-        if let Some((var, value)) = served.iter().find(|(_, value)| !value.is_finite()) {
-            return Err(format!(
-                "output {} = {value:?} at t = {:?} is not finite (inputs q = {:?}, qdot = {:?})",
-                VARIABLES[var.index()].name,
-                self.time,
-                values[Var::q.index()],
-                values[Var::qdot.index()]
-            ));
+        let served = served_outputs(output);
+        let values_served = served.map(|(_, value)| value);
+        // Their sum is finite exactly when they all are, unless it overflowed: all_finite then
+        // tells (the sum takes one add per value, all_finite two).
+        if !(values_served.iter().sum::<f64>().is_finite() || all_finite(&values_served)) {
+            return Err(non_finite_output(output, time, values));
         }
+        // One bounds check for all the writes.
+        let values = &mut values[..VARIABLES.len()];
         for (var, value) in served {
             values[var.index()] = value;
         }
@@ -323,26 +342,39 @@ impl Model for FrictionController {
 
     fn do_step(&mut self, values: &[f64], time: f64, step: f64, warn: &mut dyn Warn) -> Result<(), StepError> {
         let end = time + step;
-        let due = ((end - self.sample_time(self.next_sample)) / self.controller.sample_period()).ceil();
+        let t_first = self.sample_time(self.next_sample);
+        let due = (end - t_first) / self.controller.sample_period();
+        // As ceil(due) > the integer limit, which it is exactly when due is.
         if due > MAX_SAMPLES_PER_STEP {
             return Err(StepError::refused(format!(
-                "a step of {step:?} s would run {due:e} samples of sample_period = {:?} s; at most {MAX_SAMPLES_PER_STEP:e} per doStep: use shorter communication steps",
+                "a step of {step:?} s would run {:e} samples of sample_period = {:?} s; at most {MAX_SAMPLES_PER_STEP:e} per doStep: use shorter communication steps",
+                due.ceil(),
                 self.controller.sample_period()
             )));
         }
         let x = inputs(values);
-        // The samples advance the controller in place; a failure puts this copy back, so that
-        // it leaves the state as it was (one copy of the controller per step, not three).
-        let before = (self.controller, self.delay);
-        match self.run_samples(&x, time, end, warn) {
-            Ok((next, held)) => {
-                self.next_sample = next;
-                self.held = held;
+        // A failed sample changes nothing, but for the delayed law: its sample advances the
+        // controller before the law at the predicted state is known to be finite. So that a
+        // failed step leaves the instance as it was, a delayed step, or one of several samples,
+        // keeps a copy of the controller and the delayed command to put back, and one of several
+        // samples also of the held output.
+        let several = Self::before(self.sample_time(self.next_sample + 1), end);
+        let keep = several || self.delay.is_some();
+        let (controller, delay) = if keep { (Some(self.controller), Some(self.delay)) } else { (None, None) };
+        let (next_sample, held) = (self.next_sample, if several { Some(self.held) } else { None });
+        match self.run_samples(&x, time, end, t_first, warn) {
+            Ok(()) => {
                 self.time = end;
                 Ok(())
             }
             Err(e) => {
-                (self.controller, self.delay) = before;
+                if let (Some(controller), Some(delay)) = (controller, delay) {
+                    (self.controller, self.delay) = (controller, delay);
+                }
+                self.next_sample = next_sample;
+                if let Some(held) = held {
+                    self.held = held;
+                }
                 Err(e)
             }
         }
@@ -392,5 +424,90 @@ impl Model for FrictionController {
             evaluation: evaluate(&self.controller, self.sample_time(sample), &inputs),
         });
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Quiet;
+    impl Warn for Quiet {
+        fn warn(&mut self, _: u32, _: &str) {}
+    }
+
+    const H: f64 = 0.004;
+
+    /// The default controller (with `computation_delay` and `velocity_source`) after ten samples
+    /// of a slow ramp.
+    fn running(computation_delay: f64, velocity_source: f64) -> (FrictionController, Vec<f64>) {
+        let mut values: Vec<f64> = VARIABLES.iter().map(|v| v.start.unwrap_or(0.0)).collect();
+        values[Var::computation_delay.index()] = computation_delay;
+        values[Var::velocity_source.index()] = velocity_source;
+        let mut model = FrictionController::new(&values, 0.0).unwrap();
+        for k in 0..10 {
+            values[Var::q.index()] = 1e-4 * k as f64;
+            model.calculate_outputs(&mut values).unwrap();
+            model.do_step(&values, k as f64 * H, H, &mut Quiet).unwrap();
+        }
+        (model, values)
+    }
+
+    fn state(model: &FrictionController) -> String {
+        format!("{:?}", model.save_state())
+    }
+
+    /// Steps `model` and `twin` alike from `t` with `values`, except that `model` first takes a
+    /// step with `bad` that fails; it must change nothing, so the two go on alike.
+    fn fails_then_goes_on(model: &mut FrictionController, twin: &mut FrictionController, values: &[f64], bad: &[f64], t: f64, step: f64) -> String {
+        let before = state(model);
+        let error = model.do_step(bad, t, step, &mut Quiet).unwrap_err();
+        assert_eq!(state(model), before, "{}", error.message);
+        model.do_step(values, t, step, &mut Quiet).unwrap();
+        twin.do_step(values, t, step, &mut Quiet).unwrap();
+        assert_eq!(state(model), state(twin));
+        error.message
+    }
+
+    /// A step whose sample makes a state non-finite (the RFNN memory, the observer's w) leaves
+    /// the model as it was: with one sample or several, with the delay or without, with u read
+    /// before (then the inputs changed, Jacobi-style) or not.
+    #[test]
+    fn a_failed_step_changes_nothing() {
+        for computation_delay in [0.0, 1.0] {
+            for samples in [1.0, 3.0] {
+                for read_first in [false, true] {
+                    for (q, qdot) in [(-1e306, 0.0), (1e306, 0.0), (0.0, 1e306)] {
+                        let (mut model, mut values) = running(computation_delay, 0.0);
+                        let (mut twin, _) = running(computation_delay, 0.0);
+                        values[Var::q.index()] = 1e-3;
+                        if read_first {
+                            model.calculate_outputs(&mut values).unwrap();
+                            twin.calculate_outputs(&mut values.clone()).unwrap();
+                        }
+                        let mut bad = values.clone();
+                        bad[Var::q.index()] = q;
+                        bad[Var::qdot.index()] = qdot;
+                        let message = fails_then_goes_on(&mut model, &mut twin, &values, &bad, 10.0 * H, samples * H);
+                        assert!(message.contains("became non-finite at t = 0.04 "), "{message}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The same when the sample that fails is not the step's first: the velocity observer takes
+    /// a jump of q of 1e151 rad, and w overflows one sample later.
+    #[test]
+    fn a_step_failing_at_its_second_sample_changes_nothing() {
+        for computation_delay in [0.0, 1.0] {
+            let (mut model, mut values) = running(computation_delay, 2.0);
+            let (mut twin, _) = running(computation_delay, 2.0);
+            values[Var::q.index()] = 1e-3;
+            let mut bad = values.clone();
+            bad[Var::q.index()] = 1e151;
+            let message = fails_then_goes_on(&mut model, &mut twin, &values, &bad, 10.0 * H, 5.0 * H);
+            assert!(message.contains("observer state w became non-finite at t = 0.044 "), "{message}");
+        }
     }
 }
