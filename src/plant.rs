@@ -94,7 +94,7 @@ impl BallScrew {
     /// `[1 rad, qdot_s, T_s/sigma0]`: q relative to its size (|q| <~ 1 rad on the paper's
     /// reference); qdot and z at the size they have near stick, where the friction transitions that
     /// decide q happen (z never exceeds T_s/sigma0 in magnitude for long). At tolerance 1e-10 this
-    /// keeps q within ~1e-10 rad of a 1 µs RK4 reference over 20 s on the paper profiles, at ~8
+    /// keeps q within ~1e-10 rad of a 1 µs RK4 reference over 20 s on the paper profiles, at ~7
     /// evaluations per 4 ms call (tests/plant_accuracy.rs); a 1 rad/s velocity scale saves under
     /// 2 % of the work and costs a 5x larger error.
     pub fn state_scale(&self) -> [f64; 3] {
