@@ -242,27 +242,30 @@ class _FMI2(Instance):
         self.exitInitializationMode()
         self.time = start_time
 
-    def raw_set_real(self, vrs, values) -> int:
+    def _raw_set(self, function, c_type, vrs, values) -> int:
         n = len(vrs)
-        return self.raw("fmi2SetReal", (c_uint * n)(*vrs), n, (c_double * n)(*values))
+        return self.raw(function, (c_uint * n)(*vrs), n, (c_type * n)(*values))
+
+    def _raw_get(self, function, c_type, vrs):
+        """(status, values)"""
+        n = len(vrs)
+        out = (c_type * n)()
+        status = self.raw(function, (c_uint * n)(*vrs), n, out)
+        return status, list(out)
+
+    def raw_set_real(self, vrs, values) -> int:
+        return self._raw_set("fmi2SetReal", c_double, vrs, values)
 
     def raw_get_real(self, vrs):
         """(status, values)"""
-        n = len(vrs)
-        out = (c_double * n)()
-        status = self.raw("fmi2GetReal", (c_uint * n)(*vrs), n, out)
-        return status, list(out)
+        return self._raw_get("fmi2GetReal", c_double, vrs)
 
     def raw_set_integer(self, vrs, values) -> int:
-        n = len(vrs)
-        return self.raw("fmi2SetInteger", (c_uint * n)(*vrs), n, (c_int * n)(*values))
+        return self._raw_set("fmi2SetInteger", c_int, vrs, values)
 
     def raw_get_integer(self, vrs):
         """(status, values)"""
-        n = len(vrs)
-        out = (c_int * n)()
-        status = self.raw("fmi2GetInteger", (c_uint * n)(*vrs), n, out)
-        return status, list(out)
+        return self._raw_get("fmi2GetInteger", c_int, vrs)
 
     def raw_do_step(self, t, h) -> int:
         return self.raw("fmi2DoStep", c_double(t), c_double(h), 1)

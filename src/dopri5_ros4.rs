@@ -91,7 +91,8 @@ impl<const N: usize> Dopri5Ros4<N> {
             return Err(format!("tolerance = {tolerance} must be finite and > 0"));
         }
         check_scale(&scale)?;
-        Ok(Dopri5Ros4 {            tolerance,
+        Ok(Dopri5Ros4 {
+            tolerance,
             scale,
             suggested_step: None,
             previous_error: 1e-4,
@@ -216,7 +217,8 @@ impl<const N: usize> Dopri5Ros4<N> {
                 (slope, jacobian) = self.evaluate_with_jacobian(system, &state)?;
                 have_jacobian = true;
             }
-            let mut last_jacobian = None;
+            // J at the end of the call's last DOPRI5 stage, when the next call can start from it.
+            let mut end_jacobian = None;
             let trial = if stiff {
                 self.stiff_steps += 1;
                 match ros4_step(system, &state, &slope, &jacobian, step, self.tolerance, &self.scale, &mut self.stats) {
@@ -224,9 +226,7 @@ impl<const N: usize> Dopri5Ros4<N> {
                     None => Trial::Failed,
                 }
             } else {
-                // The call's last stage takes J too when the next call can start from it.
                 let carry_jacobian = is_last && S::JACOBIAN_IGNORES_INPUTS;
-                let mut end_jacobian = None;
                 let last_stage = |y: &[f64; N]| {
                     if carry_jacobian {
                         let (dx, j) = system.derivative_with_jacobian(y);
@@ -237,9 +237,9 @@ impl<const N: usize> Dopri5Ros4<N> {
                     }
                 };
                 let result = dopri5_step(system, &state, &slope, step, self.tolerance, &self.scale, &mut self.stats, last_stage);
-                if let Some(j) = end_jacobian {
+                if end_jacobian.is_some() {
                     self.jacobian_evaluations += 1;
-                    last_jacobian = all_finite(j.as_slice()).then_some(j);
+                    end_jacobian = end_jacobian.filter(|j| all_finite(j.as_slice()));
                 }
                 match result {
                     Some(s) => Trial::Explicit {
@@ -272,7 +272,7 @@ impl<const N: usize> Dopri5Ros4<N> {
                         let ratio = next / step;
                         stiff = stiffness_squared * ratio * ratio > STIFF_DOPRI5_ESTIMATE * STIFF_DOPRI5_ESTIMATE;
                         if is_last {
-                            ending = last_jacobian.map(|jacobian| Carry { state, slope, jacobian });
+                            ending = end_jacobian.map(|jacobian| Carry { state, slope, jacobian });
                         }
                     }
                     Trial::Rosenbrock { new_x, .. } => state = new_x,

@@ -373,14 +373,10 @@ pub(crate) fn dopri5_step<const N: usize, S: OdeSystem<N>>(
     last_stage: impl FnOnce(&[f64; N]) -> [f64; N],
 ) -> Option<Dopri5Step<N>> {
     let h = step;
-    // Inlined into each stage: a shared out-of-line copy costs a call and register spills per
-    // stage (~10 % of the plant's step).
-    #[inline(always)]
-    fn stage<const N: usize, S: OdeSystem<N>>(system: &S, y: &[f64; N], stats: &mut StepStats) -> [f64; N] {
+    let mut evaluate = |y: &[f64; N]| {
         stats.evaluations += 1;
         system.derivative(y)
-    }
-    let mut evaluate = |y: &[f64; N]| stage(system, y, stats);
+    };
     let mut y = [0.0; N];
     for i in 0..N {
         y[i] = x[i] + h * (A21 * k1[i]);

@@ -287,7 +287,6 @@ mod tests {
         let mut carried = Dopri5Ros4::new(1e-10, plant.state_scale());
         let mut fresh = carried.clone();
         let (mut x, mut y) = ([0.0; 3], [0.0; 3]);
-        let evaluations_before = carried.stats().evaluations;
         for k in 0..5000 {
             let t = k as f64 * 0.004;
             let torque = if (12.0..13.0).contains(&t) { 3.0 } else { 0.15 * (2.0 * t).sin() + 0.02 * (9.0 * t).cos() };
@@ -298,7 +297,7 @@ mod tests {
             assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "t = {t}");
         }
         // Each call that starts from a carried stage saves an evaluation.
-        let saved = fresh.stats().evaluations - (carried.stats().evaluations - evaluations_before);
+        let saved = fresh.stats().evaluations - carried.stats().evaluations;
         assert!(saved > 2500, "{saved}: {:?} {:?}", carried.stats(), fresh.stats());
         assert!(carried.stiff_steps() > 0, "the runaway is stiff");
     }
