@@ -25,6 +25,7 @@
 //! The per-sample path allocates nothing; a sample costs about a dozen exponentials/divisions.
 
 use super::adaptive::ApproximationErrorEstimator;
+use super::bandwidth_cap::{self, EffectiveGains};
 use super::disturbance_observer::DisturbanceObserver;
 use super::friction_map::{FrictionMap, FrictionMapConfig, MapPoint};
 use super::pid::{Pid, PidGains};
@@ -86,6 +87,8 @@ pub struct ControllerParams {
     pub velocity_source: i32,
     /// Pole of the velocity observer (rad/s), see [`super::velocity`].
     pub velocity_observer_bandwidth: f64,
+    /// Cap the design bandwidths by the sample period ([`super::bandwidth_cap`]).
+    pub bandwidth_cap: bool,
 }
 
 impl Default for ControllerParams {
@@ -114,6 +117,7 @@ impl Default for ControllerParams {
             map: DEFAULT_MAP,
             velocity_source: 0,
             velocity_observer_bandwidth: DEFAULT_VELOCITY_OBSERVER_BANDWIDTH,
+            bandwidth_cap: true,
         }
     }
 }
@@ -135,6 +139,11 @@ impl ControllerParams {
             width: self.rfnn_lr_sigma,
             recurrent: self.rfnn_lr_r,
         }
+    }
+
+    /// beta, eta and the RFNN rates the sampled law uses ([`bandwidth_cap`]).
+    pub fn effective_gains(&self) -> EffectiveGains {
+        EffectiveGains::new(self.bandwidth_cap, &self.nominal, self.sample_period, self.beta, self.eta, self.learning_rates())
     }
 
     /// Checks every parameter; the message names the first offending one by its interface name.
@@ -265,7 +274,10 @@ pub struct FrictionController {
     params: ControllerParams,
     mode: Mode,
     reference: ReferenceSource,
+    /// c1, c2 and the effective beta ([`bandwidth_cap`]).
     gains: SlidingModeGains,
+    /// The PID gains of mode 4 in use ([`bandwidth_cap::pid_gains`]).
+    pid_gains: PidGains,
     surface: SlidingSurface,
     observer: FrictionStateObserver,
     approximation: ApproximationErrorEstimator,
@@ -290,25 +302,37 @@ impl FrictionController {
     /// A controller at its initial state (all estimator states 0, RFNN from the seed).
     pub fn new(params: ControllerParams) -> Result<Self, String> {
         params.validate()?;
+        let effective = params.effective_gains();
         let rfnn = Rfnn::new(
             RfnnConfig {
                 error_scale: params.rfnn_e_scale,
                 error_rate_scale: params.rfnn_edot_scale,
-                rates: params.learning_rates(),
+                rates: effective.rates,
                 signal: params.rfnn_learning_signal,
             },
             params.rfnn_seed,
         );
+        let (cap, h) = (params.bandwidth_cap, params.sample_period);
         Ok(FrictionController {
             params,
             mode: Mode::try_from(params.mode)?,
             reference: ReferenceSource::try_from(params.reference)?,
-            gains: SlidingModeGains { c1: params.c1, c2: params.c2, beta: params.beta },
+            gains: SlidingModeGains { c1: params.c1, c2: params.c2, beta: effective.beta },
+            pid_gains: bandwidth_cap::pid_gains(cap, &params.nominal, h, params.pid),
             surface: SlidingSurface::new(params.c1, params.c2),
-            observer: FrictionStateObserver::new(&params.nominal, params.k1, params.sample_period),
-            approximation: ApproximationErrorEstimator::new(params.eta),
+            observer: FrictionStateObserver::new(
+                &params.nominal,
+                params.k1,
+                h,
+                bandwidth_cap::coupling_limit_squared(cap, &params.nominal, h),
+            ),
+            approximation: ApproximationErrorEstimator::new(effective.eta),
             rfnn,
-            disturbance_observer: DisturbanceObserver::new(&params.nominal, params.sample_period, params.dob_bandwidth),
+            disturbance_observer: DisturbanceObserver::new(
+                &params.nominal,
+                h,
+                bandwidth_cap::dob_bandwidth(cap, h, params.dob_bandwidth),
+            ),
             pid: Pid::default(),
             map: FrictionMap::new(params.map, &params.nominal.friction, params.sample_period),
             velocity: VelocityEstimator::new(
@@ -343,12 +367,13 @@ impl FrictionController {
             return Err("only c1, c2, beta, k1, eta, u_max and the RFNN learning rates can change after initialization".into());
         }
         self.params = params;
-        self.gains = SlidingModeGains { c1: params.c1, c2: params.c2, beta: params.beta };
+        let effective = params.effective_gains();
+        self.gains = SlidingModeGains { c1: params.c1, c2: params.c2, beta: effective.beta };
         self.surface.c1 = params.c1;
         self.surface.c2 = params.c2;
         self.observer.set_gain(params.k1);
-        self.approximation.eta = params.eta;
-        self.rfnn.config.rates = params.learning_rates();
+        self.approximation.eta = effective.eta;
+        self.rfnn.config.rates = effective.rates;
         Ok(())
     }
 
@@ -429,7 +454,7 @@ impl FrictionController {
             friction_map: t_map,
         };
         let base = match self.mode {
-            Mode::Pid => self.pid.law(&self.params.pid, nominal, &reference, &error),
+            Mode::Pid => self.pid.law(&self.pid_gains, nominal, &reference, &error),
             _ => u_nominal,
         };
         let u_unsaturated = control_law(self.mode, base, &compensation);

@@ -7,6 +7,7 @@
 //! - [`observer`]: the robust friction state observer (eqs. 37-38, misprint 2);
 //! - [`rfnn`]: the 2-5-5-1 recurrent fuzzy neural network and its learning law (eqs. 21-33);
 //! - [`adaptive`]: the approximation-error estimator (eq. 41, misprint 3);
+//! - [`bandwidth_cap`]: the gains as the sample period allows them (docs/sampling.md);
 //! - [`controller`]: [`FrictionController`], everything tied together per sample;
 //! - [`prediction`], [`delayed`]: the one-sample computation delay with a predicted shaft state;
 //! - [`velocity`]: where the velocity comes from: the input, a difference of q, or an observer;
@@ -14,6 +15,7 @@
 //! - beyond the paper: [`disturbance_observer`] (mode 3), [`pid`] (mode 4), [`friction_map`] (mode 5).
 
 pub mod adaptive;
+pub mod bandwidth_cap;
 pub mod controller;
 pub mod delayed;
 pub mod disturbance_observer;

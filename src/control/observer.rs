@@ -73,12 +73,15 @@ pub struct FrictionStateObserver {
     decay: f64,
     /// (1 - exp(-a*h))/a (s).
     forcing_gain: f64,
+    /// Weight of the cross term Phi*s: `min(1, this/Phi^2)` ([`super::bandwidth_cap`]).
+    coupling_limit_squared: f64,
 }
 
 impl FrictionStateObserver {
     /// An observer for the nominal model `nominal` (which must have sigma0, sigma1 > 0) with gain
-    /// `k1`, sampled every `sample_period`; w starts at 0.
-    pub fn new(nominal: &BallScrew, k1: f64, sample_period: f64) -> Self {
+    /// `k1`, sampled every `sample_period`, the cross term Phi*s weighted by
+    /// `min(1, coupling_limit_squared/Phi^2)` (infinity: the paper's eq. 38); w starts at 0.
+    pub fn new(nominal: &BallScrew, k1: f64, sample_period: f64, coupling_limit_squared: f64) -> Self {
         let p = &nominal.friction;
         let a = p.stiffness / p.damping;
         // (1 - exp(-a h))/a, written with expm1 to keep precision for small a*h.
@@ -92,6 +95,7 @@ impl FrictionStateObserver {
             auxiliary: 0.0,
             decay: (-a * sample_period).exp(),
             forcing_gain,
+            coupling_limit_squared,
         }
     }
 
@@ -125,7 +129,7 @@ impl FrictionStateObserver {
         let bracket = -self.viscous * x.velocity
             - self.inertia * self.stiffness / self.damping * x.sliding
             + x.applied_torque
-            + x.phi * x.sliding
+            + super::bandwidth_cap::coupling_weight(self.coupling_limit_squared, x.phi) * x.phi * x.sliding
             - self.stiffness * self.k1 * x.error
             - x.inertial_feedforward
             - x.lumped_uncertainty
@@ -159,7 +163,7 @@ mod tests {
     fn exponential_step_matches_free_decay_and_constant_forcing() {
         let nominal = BallScrew::PAPER;
         let h = 0.004;
-        let mut obs = FrictionStateObserver::new(&nominal, 0.0, h);
+        let mut obs = FrictionStateObserver::new(&nominal, 0.0, h, f64::INFINITY);
         let a = 86.4 / 4.7;
         // Free decay: all inputs zero, F = 0.
         obs.set_auxiliary(1.0);
@@ -187,7 +191,7 @@ mod tests {
         let plant = BallScrew { inertia: 0.246, friction: LuGreParams::PAPER.doubled() };
         let gains = SlidingModeGains { c1: 2.0, c2: 1.0, beta: 60.0 };
         let (k1, eta, u_max) = (0.5, 2000.0, 0.2);
-        let obs = FrictionStateObserver::new(&nominal, k1, 0.004); // h unused here
+        let obs = FrictionStateObserver::new(&nominal, k1, 0.004, f64::INFINITY); // h unused here
         let td_hat = |t: f64| 0.02 * (3.0 * t).sin();
         let nf = &nominal.friction;
 

@@ -116,6 +116,11 @@ fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
         },
         velocity_source: integer("velocity_source", get(Var::velocity_source))?,
         velocity_observer_bandwidth: get(Var::velocity_observer_bandwidth),
+        bandwidth_cap: match integer("bandwidth_cap", get(Var::bandwidth_cap))? {
+            0 => false,
+            1 => true,
+            other => return Err(format!("bandwidth_cap = {other} must be 0 (the gains as given) or 1 (capped by the sample period)")),
+        },
     })
 }
 

@@ -121,6 +121,8 @@ crate::declare_variables! {
         .description("velocity_source = 2: the observer's triple pole (> 0)");
     qdot_hat: Real, Output, Discrete => .unit("rad/s").depends_on(&["q", "qdot"])
         .description("Velocity the law used: the qdot input (velocity_source = 0) or its estimate");
+    bandwidth_cap: Integer, Parameter, Fixed => .start(1.0).min(0.0).max(1.0)
+        .description("1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer's Phi*s coupling capped at 0.8/sample_period (no change at the paper's 4 ms); 0 = the gains exactly as given; contract v3");
 }
 
 pub const INFO: ModelInfo = ModelInfo {

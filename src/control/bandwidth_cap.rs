@@ -1,0 +1,154 @@
+//! Sample-period-aware gains: the design bandwidths capped by what the sample can follow
+//! (interface `bandwidth_cap = 1`; the rule and its stability map are in docs/sampling.md).
+//!
+//! The paper's gains are continuous-time gains. A held sample turns the reaching law of eq. 11
+//! into explicit Euler on `J*sdot = -beta*s`, `s_k+1 = (1 - a)*s_k` with `a = beta*h/J`: stable
+//! for a < 2, and one sample of delay leaves `z^2 - z + a` (stable for a < 1). The paper sits at
+//! a = 0.98 (beta 60, h 4 ms, J 0.246); at 8 ms a = 1.95 and a plant 20 % lighter than its
+//! nominal model leaves the window. So the reaching bandwidth `beta/J` is capped at
+//! `REACHING_LIMIT/h` (a <= 1), and every other gain is scaled as the power of a bandwidth it
+//! is, by the same ratio `r = beta_eff/beta`, so that the loop keeps the shape the defaults give
+//! it at 4 ms:
+//! - bandwidths (beta, pid_kd, dob_bandwidth): `* r`;
+//! - gains of one integration on top of the reaching loop (eta of eq. 41, the RFNN learning
+//!   rates, pid_kp, the friction map's rate): `* r^2` (e.g. `sqrt(eta/J)` is a frequency);
+//! - pid_ki: `* r^3`.
+//!
+//! The observer's cross term `Phi(qdot)*s` in eq. 38 (the term that makes the error dynamics
+//! skew-symmetric for the Lyapunov proof, `sigma1*z_tilde' = -sigma0*z_tilde - Phi*s`) couples
+//! z_tilde and s at `w_c = |Phi|/sqrt(J*sigma1)`, about 200 rad/s at the reference's top speed
+//! whatever beta is; held over 8-10 ms that loop is unstable. It is weighted by
+//! `kappa = min(1, (COUPLING_LIMIT/(w_c*h))^2)`, so that the coupling's frequency stays below
+//! `COUPLING_LIMIT/h`; with kappa = 0 the error dynamics are a cascade (z_tilde decays at
+//! sigma0/sigma1 whatever s does, and drives s through Phi*z_tilde), stable for any h.
+//!
+//! At the paper's 4 ms with its defaults r = 1 and kappa >= 0.996 everywhere on the reference
+//! (w_c*h <= 0.80): the paper's loop is unchanged there.
+
+use super::pid::PidGains;
+use super::rfnn::LearningRates;
+use crate::plant::BallScrew;
+
+/// Largest `a = beta*h/J` of the reaching law: the held-sample pole `1 - a` stays >= 0.
+pub const REACHING_LIMIT: f64 = 1.0;
+/// Largest `w_c*h` of the observer's Phi*s coupling kept at full weight (docs/sampling.md).
+pub const COUPLING_LIMIT: f64 = 0.8;
+
+/// `min(1, REACHING_LIMIT*J/(gain*h))`: the factor that caps `gain/J` at `REACHING_LIMIT/h`
+/// (1 for a gain of 0).
+#[inline]
+pub fn bandwidth_ratio(gain: f64, inertia: f64, sample_period: f64) -> f64 {
+    let limit = REACHING_LIMIT * inertia / sample_period;
+    if gain > limit { limit / gain } else { 1.0 }
+}
+
+/// The gains the sampled law uses, from the parameters as given.
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
+pub struct EffectiveGains {
+    /// beta*r (N.m.s/rad).
+    pub beta: f64,
+    /// eta*r^2 (N.m/rad).
+    pub eta: f64,
+    /// The RFNN learning rates * r^2.
+    pub rates: LearningRates,
+    /// The ratio r itself.
+    pub ratio: f64,
+}
+
+impl EffectiveGains {
+    /// `enabled = false`: the gains as given (the paper's continuous-time gains used as such).
+    pub fn new(enabled: bool, nominal: &BallScrew, sample_period: f64, beta: f64, eta: f64, rates: LearningRates) -> Self {
+        let r = if enabled { bandwidth_ratio(beta, nominal.inertia, sample_period) } else { 1.0 };
+        let r2 = r * r;
+        EffectiveGains {
+            beta: beta * r,
+            eta: eta * r2,
+            rates: LearningRates {
+                output_weight: rates.output_weight * r2,
+                centre: rates.centre * r2,
+                width: rates.width * r2,
+                recurrent: rates.recurrent * r2,
+            },
+            ratio: r,
+        }
+    }
+}
+
+/// PID gains of mode 4 with their own ratio (from kd, its bandwidth-like gain): kd*r, kp*r^2, ki*r^3.
+pub fn pid_gains(enabled: bool, nominal: &BallScrew, sample_period: f64, gains: PidGains) -> PidGains {
+    let r = if enabled { bandwidth_ratio(gains.kd, nominal.inertia, sample_period) } else { 1.0 };
+    PidGains { kp: gains.kp * r * r, ki: gains.ki * r * r * r, kd: gains.kd * r }
+}
+
+/// The disturbance observer's filter bandwidth of mode 3, capped at `COUPLING_LIMIT/h`
+/// (200 rad/s at 4 ms, the default, unchanged).
+pub fn dob_bandwidth(enabled: bool, sample_period: f64, bandwidth: f64) -> f64 {
+    if enabled { bandwidth.min(COUPLING_LIMIT / sample_period) } else { bandwidth }
+}
+
+/// `(COUPLING_LIMIT/h)^2*J*sigma1`: kappa of the observer's cross term is
+/// `min(1, this/Phi^2)` ([`coupling_weight`]); infinite when the cap is off.
+pub fn coupling_limit_squared(enabled: bool, nominal: &BallScrew, sample_period: f64) -> f64 {
+    if enabled {
+        let w = COUPLING_LIMIT / sample_period;
+        w * w * nominal.inertia * nominal.friction.damping
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// kappa = `min(1, limit_squared/Phi^2)` (module documentation).
+#[inline]
+pub fn coupling_weight(limit_squared: f64, phi: f64) -> f64 {
+    let phi2 = phi * phi;
+    if phi2 > limit_squared { limit_squared / phi2 } else { 1.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rates() -> LearningRates {
+        LearningRates { output_weight: 1e4, centre: 1.0, width: 1.0, recurrent: 1.0 }
+    }
+
+    #[test]
+    fn the_papers_gains_are_unchanged_at_4_ms() {
+        let g = EffectiveGains::new(true, &BallScrew::PAPER, 0.004, 60.0, 2000.0, rates());
+        assert_eq!((g.beta, g.eta, g.ratio), (60.0, 2000.0, 1.0));
+        assert_eq!(dob_bandwidth(true, 0.004, 200.0), 200.0);
+        let pid = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
+        assert_eq!(pid_gains(true, &BallScrew::PAPER, 0.004, pid), pid);
+    }
+
+    #[test]
+    fn the_reaching_pole_stays_at_or_above_zero_and_the_powers_follow() {
+        for h in [0.005, 0.008, 0.01, 0.05] {
+            let g = EffectiveGains::new(true, &BallScrew::PAPER, h, 60.0, 2000.0, rates());
+            let a = g.beta * h / BallScrew::PAPER.inertia;
+            assert!((a - REACHING_LIMIT).abs() < 1e-12, "h {h}: a = {a}");
+            let r = g.ratio;
+            assert!(r < 1.0);
+            assert!((g.eta - 2000.0 * r * r).abs() < 1e-9 && (g.rates.output_weight - 1e4 * r * r).abs() < 1e-6);
+        }
+        let off = EffectiveGains::new(false, &BallScrew::PAPER, 0.01, 60.0, 2000.0, rates());
+        assert_eq!((off.beta, off.eta), (60.0, 2000.0));
+    }
+
+    #[test]
+    fn the_coupling_weight_caps_the_coupling_frequency() {
+        let p = BallScrew::PAPER;
+        for h in [0.004, 0.008, 0.01] {
+            let limit = coupling_limit_squared(true, &p, h);
+            for phi in [-400.0, -215.0, -50.0, 0.0, 86.4] {
+                let kappa = coupling_weight(limit, phi);
+                let w = (kappa * phi * phi / (p.inertia * p.friction.damping)).sqrt();
+                assert!(w * h <= COUPLING_LIMIT * (1.0 + 1e-12), "h {h} phi {phi}: w*h = {}", w * h);
+                assert!(kappa <= 1.0 && kappa > 0.0);
+            }
+        }
+        // The paper's top speed (Phi ~ -215.5) at 4 ms: within 0.5 % of full weight.
+        assert!(coupling_weight(coupling_limit_squared(true, &p, 0.004), -215.5) > 0.995);
+        assert_eq!(coupling_weight(coupling_limit_squared(false, &p, 0.01), -1e4), 1.0);
+    }
+}
