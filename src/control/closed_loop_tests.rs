@@ -217,7 +217,8 @@ fn control_does_not_change_state_and_advance_returns_the_same_output() {
 
 #[test]
 fn non_finite_state_is_reported_and_state_kept() {
-    let mut ctrl = FrictionController::new(ControllerParams::default()).unwrap();
+    // Without the cap, whose weight of Phi*s keeps w finite where Phi*s itself overflows.
+    let mut ctrl = FrictionController::new(ControllerParams { bandwidth_cap: false, ..Default::default() }).unwrap();
     let before = format!("{:?}", ctrl);
     let err = ctrl.advance_sample(0.0, f64::NAN, 0.0, &ReferenceSample::default()).unwrap_err();
     // A NaN measurement makes the law itself NaN: the error names the law, not a state.
@@ -239,7 +240,8 @@ fn a_failed_sample_leaves_every_mode_as_it_was() {
     let ext = ReferenceSample::default();
     for velocity_source in 0..=2 {
         for mode in 0..=5 {
-            let params = ControllerParams { mode, velocity_source, ..Default::default() };
+            // Without the cap, whose weight of Phi*s keeps w finite where Phi*s itself overflows.
+            let params = ControllerParams { mode, velocity_source, bandwidth_cap: false, ..Default::default() };
             let mut ctrl = FrictionController::new(params).unwrap();
             for k in 0..50 {
                 ctrl.advance_sample(k as f64 * 0.004, 1e-4 * k as f64, 1e-3, &ext).unwrap();
@@ -498,14 +500,17 @@ fn retune_changes_gains_keeps_states_and_refuses_the_rest() {
     let t = 2.0;
     let before = ctrl.control(t, x[0], x[1], &ReferenceSample::default());
     let integral = ctrl.error_integral();
-    // Doubling beta adds beta*s once more, and nothing else changes.
+    // Doubling beta adds its effective increase times s (capped at J/h: 61.5 at 4 ms), and
+    // nothing else changes.
     let tuned = ControllerParams { beta: 2.0 * params.beta, ..params };
+    let added = tuned.effective_gains().beta - params.effective_gains().beta;
+    assert!((added - (0.246 / 0.004 - 60.0)).abs() < 1e-12, "{added}");
     ctrl.retune(tuned).unwrap();
     assert_eq!(ctrl.error_integral(), integral);
     let after = ctrl.control(t, x[0], x[1], &ReferenceSample::default());
     assert_eq!(after.s, before.s);
     assert_eq!(after.z_hat, before.z_hat);
-    assert!((after.u_unsaturated - before.u_unsaturated - params.beta * before.s).abs() < 1e-12);
+    assert!((after.u_unsaturated - before.u_unsaturated - added * before.s).abs() < 1e-12);
     // A parameter that is not tunable, or an invalid value: refused, controller unchanged.
     let snapshot = *ctrl.params();
     assert!(ctrl.retune(ControllerParams { sample_period: 0.002, ..tuned }).unwrap_err().contains("only c1"));
