@@ -45,16 +45,26 @@ def case_parameters(case: int, plant_fmu=PLANT_FMU) -> dict:
     raise ValueError(f"case must be 1 or 2, not {case}")
 
 
+# The master orderings closed_loop knows.
+SCHEMES = ("gauss-seidel", "jacobi", "plant-first")
+
+
 def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: int = 1,
                 plant_values: dict | None = None, controller_values: dict | None = None,
                 scheme: str = "gauss-seidel", plant_fmu=PLANT_FMU, controller_fmu=CONTROLLER_FMU,
                 plant_outputs=PLANT_OUTPUTS, controller_outputs=CONTROLLER_OUTPUTS,
-                points=None, changes: dict | None = None, position_output: str = "q") -> dict:
+                points=None, changes: dict | None = None, position_output: str = "q",
+                order: str | None = None) -> dict:
     """Runs the loop from 0 to `stop` and returns {"time": ..., "plant.q": ..., "ctrl.u": ...}.
 
     scheme "gauss-seidel": at t_k the controller reads the plant's outputs at t_k and the
     plant receives u evaluated at t_k (direct feedthrough). "jacobi": both read the other's
     outputs of t_k as they stood before the exchange, so u reaches the plant one step later.
+    "plant-first": a sequential master that steps the plant first: after the exchange at t_0,
+    each step runs plant.doStep(t_k, h), sets the controller's inputs to the plant's outputs at
+    t_k+1, runs ctrl.doStep(t_k, h) and passes the u it then reads to the plant (for the
+    controller's input_timing = 1). `order` is the same choice under the name of the issue
+    and the CLI (--order); it wins over `scheme` when given.
 
     `points`: the communication points t_0 < t_1 < ... to use instead of k*step (another
     master's time grid, to reproduce it exactly); `stop` and `step` are then ignored.
@@ -70,8 +80,9 @@ def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: in
     message. The result then also holds "changes": [(t, "plant.T_c", value the FMU
     reports after the set), ...].
     """
-    if scheme not in ("gauss-seidel", "jacobi"):
-        raise ValueError(f"unknown scheme {scheme!r}")
+    scheme = order or scheme
+    if scheme not in SCHEMES:
+        raise ValueError(f"unknown order {scheme!r}: one of {', '.join(SCHEMES)}")
     stop_time = stop if points is None else float(points[-1])
     plant = Slave(plant_fmu, "plant", {**case_parameters(case, plant_fmu), **(plant_values or {})}, stop_time=stop_time)
     ctrl = Slave(controller_fmu, "controller", {"mode": mode, **(controller_values or {})}, stop_time=stop_time)
@@ -120,7 +131,27 @@ def exchange(plant, ctrl, points, steps, scheme: str = "gauss-seidel", plant_out
     # numpy views of the buffers the reads fill: a row is recorded by one copy of each.
     y_row, c_row = np.ctypeslib.as_array(plant_out.values), np.ctypeslib.as_array(ctrl_out.values)
     ctrl_step, plant_step = ctrl.fmi2DoStep, plant.fmi2DoStep
-    for k in range(n + 1):
+    if scheme == "plant-first":
+        for k in range(n + 1):
+            t = times[k]
+            if k in changes_at:
+                applied += _apply_changes(changes_at[k], slaves, t)
+            if k == 0:
+                y = plant_out.read()
+                ctrl_in.write((y[iq], y[iqd]))
+                c = ctrl_out.read()
+                plant_in.write((c[iu],))
+            traces[k, :len(plant_outputs)] = y_row
+            traces[k, len(plant_outputs):] = c_row
+            if k < n:
+                h = steps[k]
+                plant_step(plant.component, t, h, 1)
+                y = plant_out.read()
+                ctrl_in.write((y[iq], y[iqd]))
+                ctrl_step(ctrl.component, t, h, 1)
+                c = ctrl_out.read()
+                plant_in.write((c[iu],))
+    for k in range(n + 1 if scheme != "plant-first" else 0):
         t = times[k]
         if k in changes_at:
             applied += _apply_changes(changes_at[k], slaves, t)

@@ -43,6 +43,9 @@ pub struct FrictionController {
     /// Counts parameter changes after initialisation: a served evaluation of an older tuning
     /// is evaluated again when read.
     tuning: u32,
+    /// `input_timing = 1`: the inputs of the current time, taken at the end of the last doStep
+    /// (at the start: as they stand when u is first read, or at initialisation).
+    current_inputs: Option<[f64; 5]>,
 }
 
 /// The evaluation behind the outputs served at sample `sample`, from `inputs`.
@@ -138,6 +141,18 @@ fn evaluate(controller: &Controller, t: f64, x: &[f64; 5]) -> Evaluation {
     controller.evaluate(t, x[0], x[1], &external_reference(x))
 }
 
+/// `input_timing`: false = the inputs set before doStep(t, h) are the values at t (the
+/// standard); true = they are the plant's values at t + h (a master that steps the plant first
+/// and passes its end-of-step outputs), so the doStep's samples use the inputs taken at the end
+/// of the step before, and the ones set now belong to t + h.
+fn input_timing(values: &[f64]) -> Result<bool, String> {
+    match integer("input_timing", values[Var::input_timing.index()])? {
+        0 => Ok(false),
+        1 => Ok(true),
+        other => Err(format!("input_timing = {other} must be 0 (inputs set before doStep(t, h) are the values at t) or 1 (they are the plant's values at t + h: a master that steps the plant first)")),
+    }
+}
+
 fn computation_delay(values: &[f64]) -> Result<bool, String> {
     match integer("computation_delay", values[Var::computation_delay.index()])? {
         0 => Ok(false),
@@ -181,7 +196,7 @@ impl FrictionController {
                 let unchanged = same_inputs(&s.inputs, x);
                 if !unchanged {
                     warn.warn(CALL_ORDER, &format!(
-                        "u was read at t = {t_k} before the inputs of that instant were set (they changed between the read and doStep): this master exchanges values Jacobi-style, so u reaches the plant one communication step late and the observer modes (mode 1, 2) may chatter; set computation_delay = 1 for a controller built for that delay"
+                        "u was read at t = {t_k} before the inputs of that instant were set (they changed between the read and doStep): either this master exchanges values Jacobi-style (u reaches the plant one communication step late: set computation_delay = 1) or it steps the plant first and sets the plant's end-of-step values before doStep (set input_timing = 1)"
                     ));
                 }
                 let fresh;
@@ -285,6 +300,8 @@ pub struct ControllerState {
     /// Sample index and inputs of the served outputs (their evaluation is recomputed).
     served: Option<(u64, [f64; 5])>,
     delay: Option<ComputationDelay>,
+    /// The inputs of the current time (input_timing = 1).
+    current_inputs: Option<[f64; 5]>,
 }
 
 impl Model for FrictionController {
@@ -295,6 +312,7 @@ impl Model for FrictionController {
     fn new(values: &[f64], start_time: f64) -> Result<Self, String> {
         let controller = Controller::new(parameters(values)?)?;
         let x = inputs(values);
+        let current_inputs = input_timing(values)?.then_some(x);
         let delay = computation_delay(values)?
             .then(|| ComputationDelay::new(&controller, start_time, x[0], x[1], &external_reference(&x)));
         if let Some(delay) = &delay {
@@ -316,6 +334,7 @@ impl Model for FrictionController {
             served: None,
             delay,
             tuning: 0,
+            current_inputs,
         })
     }
 
@@ -327,8 +346,19 @@ impl Model for FrictionController {
             // At a sample instant (or before the first sample), delayed: the command computed at
             // the previous sample, whatever the inputs now.
             (_, Some(delay)) => delay.command(),
-            // Undelayed: the law from the inputs now.
-            (_, None) => self.serve(t_next, inputs(values)),
+            // Undelayed: the law from the inputs now (input_timing = 1: the inputs of this time,
+            // which are those set now only before the first doStep).
+            (_, None) => {
+                let x = match &mut self.current_inputs {
+                    Some(current) if self.next_sample == 0 => {
+                        *current = inputs(values);
+                        *current
+                    }
+                    Some(current) => *current,
+                    None => inputs(values),
+                };
+                self.serve(t_next, x)
+            }
         };
         let served = served_outputs(output);
         let values_served = served.map(|(_, value)| value);
@@ -357,7 +387,10 @@ impl Model for FrictionController {
                 self.controller.sample_period()
             )));
         }
-        let x = inputs(values);
+        let now = inputs(values);
+        // input_timing = 1: the step's samples take the inputs of its start, and those set now
+        // are the inputs of its end.
+        let x = self.current_inputs.unwrap_or(now);
         // A failed sample changes nothing, but for the delayed law: its sample advances the
         // controller before the law at the predicted state is known to be finite. So that a
         // failed step leaves the instance as it was, a delayed step, or one of several samples,
@@ -370,6 +403,9 @@ impl Model for FrictionController {
         match self.run_samples(&x, time, end, t_first, warn) {
             Ok(()) => {
                 self.time = end;
+                if let Some(current) = &mut self.current_inputs {
+                    *current = now;
+                }
                 Ok(())
             }
             Err(e) => {
@@ -399,6 +435,7 @@ impl Model for FrictionController {
             held: self.held,
             served: self.served.map(|s| (s.sample, s.inputs)),
             delay: self.delay,
+            current_inputs: self.current_inputs,
         }
     }
 
@@ -417,11 +454,15 @@ impl Model for FrictionController {
         if !state.delay.is_none_or(|d| d.is_finite()) {
             return Err("saved predictor state is not finite".into());
         }
+        if state.current_inputs.is_some() != self.current_inputs.is_some() {
+            return Err("the saved input timing differs from the parameter input_timing".into());
+        }
         self.controller = state.controller;
         self.next_sample = state.next_sample;
         self.time = state.time;
         self.held = state.held;
         self.delay = state.delay;
+        self.current_inputs = state.current_inputs;
         self.served = state.served.map(|(sample, inputs)| Served {
             sample,
             inputs,
