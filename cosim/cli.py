@@ -97,6 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     s.add_argument("--no-traces", action="store_true", help="skip the per-run trace CSVs")
     s.add_argument("--no-sensing", action="store_true", help="skip the sensing rows and the RFNN learning rows")
+    s.add_argument("--no-sample-periods", action="store_true",
+                   help="skip the sample-period table (h = 1-10 ms x delay 0/1 x modes 0-5)")
     s.add_argument("--no-identification", action="store_true", help="skip the identify-then-control row")
     s.add_argument("--no-baselines", action="store_true", help="skip the modes beyond the paper (3-5)")
 
@@ -142,7 +144,7 @@ def cmd_study(args, parser) -> int:
     _check_fmus(parser, PLANT_FMU, CONTROLLER_FMU)
     result = S.study(stop=args.stop, step=args.step, out=args.out, figures=not args.no_figures,
                      traces_csv=not args.no_traces, masters=args.masters, delays=args.delays,
-                     friction_step=not args.no_friction_step, sensing=not args.no_sensing,
+                     friction_step=not args.no_friction_step, sensing=not args.no_sensing, sample_periods=not args.no_sample_periods,
                      identification=not args.no_identification, baselines=not args.no_baselines)
     print(result["markdown"], end="")
     return 0

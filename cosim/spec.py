@@ -59,8 +59,10 @@ DEFAULT_SPEC = {
         {"name": "plant.encoder_counts", "dist": "choice", "values": [0, 40000, 100000, 1000000],
          "doc": "counts per revolution, 0 = ideal sensor; the loop is closed on q_meas, so RMS e cannot go "
                 "below pi/counts (7.9e-5 rad at 40000)"},
-        {"name": "ctrl.sample_period", "dist": "uniform", "low": 0.002, "high": 0.008,
+        {"name": "ctrl.sample_period", "dist": "uniform", "low": 0.001, "high": 0.010,
          "doc": "controller sample period, s; the communication step of the run is the same"},
+        {"name": "ctrl.velocity_source", "dist": "choice", "values": [0, 2],
+         "doc": "0 = the plant's exact qdot; 2 = the controller's velocity observer on q_meas"},
         {"name": "ctrl.computation_delay", "dist": "choice", "values": [0, 1],
          "doc": "0 = direct feedthrough; 1 = u from the previous sample's inputs with a one-sample prediction"},
         {"name": "plant.T_load", "dist": "uniform", "low": -0.3, "high": 0.3, "step_at": "load_time",

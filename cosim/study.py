@@ -30,7 +30,10 @@ MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR"}
 # With the modes beyond the paper (cosim/baselines.py, the sensing study).
 ALL_MODES = {**MODES, 3: "SMC+DOB", 4: "PID+FF", 5: "SOB+map"}
 CASES = (1, 2)
-MASTERS = ("gauss-seidel", "jacobi")
+MASTERS = ("gauss-seidel", "jacobi", "plant-first")
+# What each master needs of the controller beyond computation_delay: a plant-first sequential
+# master passes the plant's end-of-step outputs (input_timing = 1, docs/interface.md).
+MASTER_SETTINGS = {"plant-first": {"input_timing": 1}}
 DELAYS = (0, 1)
 # The paper's setting (a controller without computation delay, outputs exchanged in order):
 # the figures mirroring Figs. 6-15 are drawn from these runs.
@@ -40,7 +43,7 @@ LOOP_DRIVEN = {"plant": {"u"}, "ctrl": {"q", "qdot"}}
 # Chosen by --mode / --case rather than by an assignment.
 RESERVED = {"ctrl": {"mode": "--mode"}}
 MASTER_ALIASES = {"gauss-seidel": "gauss-seidel", "gs": "gauss-seidel", "gaussseidel": "gauss-seidel",
-                  "jacobi": "jacobi"}
+                  "jacobi": "jacobi", "plant-first": "plant-first", "pf": "plant-first"}
 
 
 class SettingError(ValueError):
@@ -63,7 +66,7 @@ def parse_masters(text) -> tuple:
     names = [x.strip().lower() for x in str(text).split(",") if x.strip()]
     unknown = [x for x in names if x not in MASTER_ALIASES]
     if unknown or not names:
-        raise ValueError(f"unknown master {', '.join(unknown) or repr(text)}: use gauss-seidel (gs), jacobi")
+        raise ValueError(f"unknown master {', '.join(unknown) or repr(text)}: use gauss-seidel (gs), jacobi, plant-first (pf)")
     chosen = {MASTER_ALIASES[x] for x in names}
     return tuple(m for m in MASTERS if m in chosen)
 
@@ -375,7 +378,7 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
           traces_csv: bool = True, progress=sys.stderr, period: float = REFERENCE_PERIOD,
           plant_values: dict | None = None, controller_values: dict | None = None,
           masters=MASTERS, delays=DELAYS, friction_step: bool = True, sensing: bool = True,
-          identification: bool = True, baselines: bool = True) -> dict:
+          identification: bool = True, baselines: bool = True, sample_periods: bool = True) -> dict:
     """3 modes x 2 cases for each master x computation_delay, then the friction step (when
     `friction_step` and stop >= FS.shortest_stop()). Writes into `out`: summary.md,
     summary.csv, friction_step.csv, runs/<master>_delay<d>/case<C>_<mode>.csv,
@@ -410,7 +413,8 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
     runs: list[Run] = []
     for i, (master, delay, case, mode) in enumerate(combos, 1):
         run = run_scenario(mode, case, stop=stop, step=step, plant_values=plant_values,
-                           controller_values={**(controller_values or {}), "computation_delay": delay},
+                           controller_values={**(controller_values or {}), "computation_delay": delay,
+                                              **MASTER_SETTINGS.get(master, {})},
                            period=period, scheme=master)
         runs.append(run)
         warned = f" [{len(run.warnings())} FMU warning(s)]" if run.warnings() else ""
@@ -449,6 +453,13 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
         baseline_runs = B.run_baselines(stop, step, plant_values, controller_values, say)
         timing["runs"] += sum(r.wall for r in baseline_runs)
 
+    period_rows = []
+    if sample_periods:
+        from . import sample_period as SP
+        t0 = time.perf_counter()
+        period_rows = SP.sample_period_table(stop, say=say)
+        timing["runs"] += time.perf_counter() - t0
+
     identified = run_identification_row(stop, step, say) if identification else None
     if identified is not None:
         timing["runs"] += identified["fit"].wall + sum(r.wall for r in identified["runs"].values())
@@ -464,6 +475,9 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
     if baseline_runs:
         markdown += "\n" + B.baselines_markdown(paper_runs, baseline_runs, stop)
         files.append(B.write_baselines_csv(out / "baselines.csv", paper_runs, baseline_runs))
+    if period_rows:
+        markdown += "\n" + SP.sample_period_markdown(period_rows, stop)
+        files.append(SP.write_csv(out / "sample_periods.csv", period_rows))
     if identified is not None:
         from . import identify as I
         markdown += "\n" + I.identify_then_control_markdown(identified, stop)
@@ -485,6 +499,8 @@ def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool 
             figs.append(B.baselines_figure(paper_runs, baseline_runs, out / "figures" / "baselines_rms_e.png"))
         if identified is not None:
             figs += identification_figures(identified, out / "figures")
+        if period_rows:
+            figs.append(SP.sample_period_figure(period_rows, out / "figures" / "sample_periods_rms_e.png"))
         timing["figures"] = time.perf_counter() - t0
         files += figs
         say(f"figures: {len(figs)} PNG in {out / 'figures'} ... {timing['figures']:.2f} s")
