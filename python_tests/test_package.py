@@ -1,7 +1,9 @@
-"""The Python package as a user gets it: its metadata, and `python -m cosim --fmus DIR` run from
-another folder on a copy of the FMUs (the FMU folder is not tied to the checkout)."""
+"""The release as a user gets it: dist/SHA256SUMS written by the package command, the Python
+package's metadata, and `python -m cosim --fmus DIR` run from another folder on a copy of the FMUs
+(the FMU folder is not tied to the checkout)."""
 from __future__ import annotations
 
+import hashlib
 import importlib.metadata
 import os
 import shutil
@@ -12,6 +14,22 @@ from pathlib import Path
 
 import cosim
 from cosim.loop import DIST, ROOT
+
+
+def test_package_command_writes_the_checksums_of_the_release():
+    # `cargo run --release --bin package` alone (not scripts/main.sh) writes dist/SHA256SUMS, in
+    # sha256sum's format; the digests are recomputed here with hashlib, not with the Rust code.
+    sums = (DIST / "SHA256SUMS").read_text()
+    listed = {}
+    for line in sums.splitlines():
+        digest, name = line.split("  ", 1)
+        assert len(digest) == 64 and digest == digest.lower(), line
+        listed[name] = digest
+    assert set(listed) == {"LuGreBallScrew.fmu", "FrictionController.fmu", "fmi3/LuGreBallScrew.fmu",
+                           "fmi3/FrictionController.fmu", "BallScrewServo.ssp"}
+    for name, digest in listed.items():
+        assert hashlib.sha256((DIST / name).read_bytes()).hexdigest() == digest, name
+    assert "sha256sum" not in (ROOT / "scripts" / "main.sh").read_text()  # one writer of the sums
 
 
 def test_metadata_declares_the_real_dependencies_and_one_version():

@@ -6,7 +6,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/venv.sh
+# The release artefact: FMI 2 and FMI 3 archives, the SSP, and dist/SHA256SUMS. The package
+# command installs the cross toolchains it lacks (apt-get, as root or with password-less sudo);
+# where it cannot, it warns, leaves those platforms out of the archives and carries on.
 cargo run --release --quiet --bin package
-# The release artefact: FMI 2 and FMI 3 archives, the SSP, and their checksums.
-(cd dist && sha256sum LuGreBallScrew.fmu FrictionController.fmu fmi3/LuGreBallScrew.fmu fmi3/FrictionController.fmu BallScrewServo.ssp > SHA256SUMS)
 .venv/bin/python -m cosim study "$@"

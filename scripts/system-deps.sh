@@ -4,8 +4,9 @@
 #   valgrind:     scripts/valgrind.sh.
 #   gcc:          scripts/valgrind.sh compiles scripts/valgrind_loop.c.
 #   gcc-mingw-w64-x86-64, gcc-aarch64-linux-gnu, libc6-dev-arm64-cross: the package command links
-#                 the Windows and ARM binaries with them (it would install them itself too), and
-#                 python_tests/test_foreign_binaries.py cross-compiles its C master;
+#                 the Windows and ARM binaries with them (it installs them itself when a test link
+#                 fails, src/bin/package/toolchain.rs), and python_tests/test_foreign_binaries.py
+#                 cross-compiles its C master;
 #   wine64, qemu-user: that test runs the foreign binaries.
 # Runs as root (CI, developer machines); with another user it tries sudo.
 set -euo pipefail
@@ -15,7 +16,7 @@ command -v valgrind >/dev/null 2>&1 || need+=(valgrind)
 command -v gcc >/dev/null 2>&1 || need+=(gcc)
 command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 || need+=(gcc-mingw-w64-x86-64)
 command -v aarch64-linux-gnu-gcc >/dev/null 2>&1 || need+=(gcc-aarch64-linux-gnu)
-[ -d /usr/aarch64-linux-gnu/include ] || need+=(libc6-dev-arm64-cross)
+[ -f /usr/aarch64-linux-gnu/lib/crti.o ] || need+=(libc6-dev-arm64-cross)  # the include dir alone may be the kernel headers'
 { command -v wine64 >/dev/null 2>&1 || [ -x /usr/lib/wine/wine64 ]; } || need+=(wine64)
 command -v qemu-aarch64 >/dev/null 2>&1 || need+=(qemu-user)
 if [ ${#need[@]} -gt 0 ]; then

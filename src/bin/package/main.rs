@@ -7,11 +7,17 @@
 //!
 //! Platforms ([`PLATFORMS`]): the host (x86_64 Linux), and cross-built Windows x86_64 (mingw-w64,
 //! runtime linked statically: the DLL imports only Windows system DLLs) and Linux aarch64. A
-//! missing Rust target is added with rustup and a missing linker installed from Debian's
-//! packages; a platform that still cannot be built is left out of the archives with a loud
-//! warning, and the others are packaged. `FRICTIONFMU_PLATFORMS=host` builds the host only.
+//! missing Rust target is added with rustup, and a cross toolchain that cannot link is installed
+//! from Debian's packages ([`toolchain`]: the linker and its target's C runtime). A platform that
+//! still cannot be built (no apt-get, no root or password-less sudo, no network) is left out of
+//! the archives with a loud warning naming the packages, and the others are packaged.
+//! `FRICTIONFMU_PLATFORMS=host` builds the host only.
+//!
+//! Last, dist/SHA256SUMS for the shipped archives and the SSP ([`checksums`]).
 
+mod checksums;
 mod ssp;
+mod toolchain;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -20,6 +26,7 @@ use std::process::Command;
 use frictionfmu::model::Model;
 use frictionfmu::models::inert::{InertController, InertPlant};
 use frictionfmu::models::{FrictionController, LuGreBallScrew};
+use toolchain::Linker;
 
 struct Fmu {
     identifier: &'static str,
@@ -45,8 +52,8 @@ fn fmu<M: Model>(crate_name: &'static str, shipped: bool) -> Fmu {
 struct Platform {
     /// Rust target triple; None = the host.
     target: Option<&'static str>,
-    /// The C linker for the target and the Debian package that has it.
-    linker: Option<(&'static str, &'static str)>,
+    /// The C toolchain rustc links the target with; None = the host's.
+    linker: Option<Linker>,
     /// binaries/ folder in the FMI 2.0 archive (FMI 2.0 names no ARM folder: FMI 3.0's name
     /// lets a master on ARM load it by path) and in the FMI 3.0 archive (section 2.5.1.4).
     fmi2_folder: &'static str,
@@ -68,7 +75,8 @@ const PLATFORMS: &[Platform] = &[
     },
     Platform {
         target: Some("x86_64-pc-windows-gnu"),
-        linker: Some(("x86_64-w64-mingw32-gcc", "gcc-mingw-w64-x86-64")),
+        // Pulls mingw-w64-x86-64-dev (the Windows headers and import libraries) as a Depends.
+        linker: Some(Linker { command: "x86_64-w64-mingw32-gcc", packages: &["gcc-mingw-w64-x86-64"] }),
         fmi2_folder: "win64",
         fmi3_folder: "x86_64-windows",
         built_name: |id| format!("{id}.dll"),
@@ -76,7 +84,8 @@ const PLATFORMS: &[Platform] = &[
     },
     Platform {
         target: Some("aarch64-unknown-linux-gnu"),
-        linker: Some(("aarch64-linux-gnu-gcc", "gcc-aarch64-linux-gnu")),
+        // The C library (crti.o, libc.so) is only a Recommends of the compiler: named here.
+        linker: Some(Linker { command: "aarch64-linux-gnu-gcc", packages: &["gcc-aarch64-linux-gnu", "libc6-dev-arm64-cross"] }),
         fmi2_folder: "aarch64-linux",
         fmi3_folder: "aarch64-linux",
         built_name: |id| format!("lib{id}.so"),
@@ -105,8 +114,11 @@ fn run() -> Result<(), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let release_dir = exe.parent().ok_or("no target directory")?.to_path_buf();
     let target_dir = release_dir.parent().ok_or("no target directory")?.to_path_buf();
+    let platforms: Vec<&Platform> = PLATFORMS.iter().filter(|p| !host_only || p.target.is_none()).collect();
+    toolchain::install_missing(&platforms.iter().filter_map(|p| p.linker.as_ref()).collect::<Vec<_>>());
     let mut built = Vec::new();
-    for platform in PLATFORMS.iter().filter(|p| !host_only || p.target.is_none()) {
+    let mut release_files = Vec::new();
+    for platform in platforms {
         let crates: Vec<&str> =
             fmus.iter().filter(|f| f.shipped || platform.target.is_none()).map(|f| f.crate_name).collect();
         match build(&root, platform, &crates) {
@@ -143,6 +155,9 @@ fn run() -> Result<(), String> {
                 })
                 .collect();
             write_fmu(&path, description, &entries)?;
+            if f.shipped {
+                release_files.push(if fmi3 { format!("fmi3/{}.fmu", f.identifier) } else { format!("{}.fmu", f.identifier) });
+            }
             let folders: Vec<&str> = binaries.iter().map(|(p, _)| if fmi3 { p.fmi3_folder } else { p.fmi2_folder }).collect();
             println!(
                 "wrote {} ({} bytes; {})",
@@ -156,11 +171,13 @@ fn run() -> Result<(), String> {
             write_description(&root.join("modelDescription").join("fmi3"), f.identifier, f.model_description_fmi3)?;
         }
     }
-    write_ssp(&root.join("dist"))
+    let dist = root.join("dist");
+    release_files.push(write_ssp(&dist)?);
+    checksums::write(&dist, &release_files)
 }
 
-/// dist/BallScrewServo.ssp from the FMI 2.0 archives just written ([`ssp`]).
-fn write_ssp(dist: &Path) -> Result<(), String> {
+/// dist/BallScrewServo.ssp from the FMI 2.0 archives just written ([`ssp`]); its name in dist/.
+fn write_ssp(dist: &Path) -> Result<String, String> {
     use frictionfmu::models::{friction_controller, lugre_ball_screw};
     let components = [
         ssp::Component { name: "plant", identifier: "LuGreBallScrew", variables: lugre_ball_screw::VARIABLES },
@@ -177,10 +194,11 @@ fn write_ssp(dist: &Path) -> Result<(), String> {
         .map(|(name, text)| (name.clone(), text.as_bytes()))
         .chain(fmus.iter().map(|(name, bytes)| (name.clone(), bytes.as_slice())))
         .collect();
-    let path = dist.join("BallScrewServo.ssp");
+    let name = "BallScrewServo.ssp";
+    let path = dist.join(name);
     write_zip(&path, &entries)?;
     println!("wrote {} ({} bytes)", path.display(), std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0));
-    Ok(())
+    Ok(name.to_string())
 }
 
 fn write_description(directory: &Path, identifier: &str, description: &str) -> Result<(), String> {
@@ -189,17 +207,17 @@ fn write_description(directory: &Path, identifier: &str, description: &str) -> R
     std::fs::write(&copy, description).map_err(|e| format!("{}: {e}", copy.display()))
 }
 
-/// Builds the cdylib crates for one platform, installing its Rust target and linker if missing.
+/// Builds the cdylib crates for one platform, adding its Rust target if missing.
 fn build(root: &Path, platform: &Platform, crates: &[&str]) -> Result<(), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut command = Command::new(cargo);
     command.current_dir(root).args(["build", "--release", "--lib"]);
     if let Some(target) = platform.target {
         ensure_rust_target(target)?;
-        let (linker, package) = platform.linker.ok_or("no linker configured")?;
-        ensure_linker(linker, package)?;
+        let linker = platform.linker.as_ref().ok_or("no linker configured")?;
+        toolchain::links(linker).map_err(|why| format!("{why} (it needs the Debian packages {})", linker.packages.join(" ")))?;
         let variable = format!("CARGO_TARGET_{}_LINKER", target.to_uppercase().replace('-', "_"));
-        command.args(["--target", target]).env(variable, linker);
+        command.args(["--target", target]).env(variable, linker.command);
         println!("package: building {target} ...");
     }
     for name in crates {
@@ -221,25 +239,6 @@ fn ensure_rust_target(target: &str) -> Result<(), String> {
             }
         }
         Err(e) => Err(format!("rustup is not available to check the Rust target {target}: {e}")),
-    }
-}
-
-fn ensure_linker(linker: &str, package: &str) -> Result<(), String> {
-    let found = |name: &str| Command::new("sh").args(["-c", &format!("command -v {name}")]).output().is_ok_and(|o| o.status.success());
-    if found(linker) {
-        return Ok(());
-    }
-    println!("package: installing {package} (the linker {linker}) ...");
-    let sudo = if Command::new("id").arg("-u").output().is_ok_and(|o| o.stdout.starts_with(b"0")) { "" } else { "sudo " };
-    let script = format!(
-        "export DEBIAN_FRONTEND=noninteractive; {sudo}apt-get update -qq && {sudo}apt-get install -y -qq --no-install-recommends {package}"
-    );
-    let installed = Command::new("sh").args(["-c", &script]).output();
-    if found(linker) {
-        Ok(())
-    } else {
-        let detail = installed.map(|o| String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("").to_string()).unwrap_or_else(|e| e.to_string());
-        Err(format!("the linker {linker} is missing and installing the Debian package {package} failed ({detail})"))
     }
 }
 
