@@ -1,15 +1,18 @@
 //! dist/BallScrewServo.ssp: the closed loop as an SSP 1.0 system, generated from the variable
 //! tables (no hand-written XML). The archive holds
-//! - SystemStructure.ssd: components `plant` and `ctrl` (their FMI 2.0 archives in resources/),
-//!   every output and parameter and the connected inputs as connectors, the three connections of
-//!   the contract,
-//!   the units, and a default experiment of 20 s at 4 ms (OSP annotation for libcosim);
-//! - component parameter sets resources/case1/{plant,ctrl}.ssv (the default binding: listed
-//!   first, which libcosim applies) and resources/case2/{plant,ctrl}.ssv, names as in the FMUs;
-//! - the same two cases as system-level sets resources/case1.ssv and resources/case2.ssv, with
+//! - SystemStructure.ssd, the system an SSP engine loads by default: components `plant` and
+//!   `ctrl` (their FMI 2.0 archives in resources/), every output and parameter and the connected
+//!   inputs as connectors, the three connections of the contract, the units, and a default
+//!   experiment of 20 s at 4 ms (OSP annotation for libcosim). Each component binds one parameter
+//!   set, case 1: resources/case1/{plant,ctrl}.ssv (set name `case1`, names as in the FMUs);
+//! - Case2.ssd, the same system binding resources/case2/{plant,ctrl}.ssv (set name `case2`);
+//! - the two cases as unbound system-level sets resources/case1.ssv and resources/case2.ssv, with
 //!   names prefixed by the component (`ctrl.computation_delay`), for engines that take one set for
 //!   the whole system (fmpy's `simulate_ssp(parameter_set=...)`).
 //!
+//! One binding per component and structure: SSP 1.0 applies every ParameterBinding in order, so a
+//! second binding in SystemStructure.ssd would override the first, while an engine that takes
+//! one named set would see several. With one, every engine reads the same default (docs/ssp.md).
 //! Both cases set ctrl.computation_delay = 1, so the loop is the same in Gauss-Seidel and Jacobi
 //! engines (every SSP engine we know steps Jacobi).
 
@@ -138,10 +141,15 @@ fn connectors(component: &str, variables: &[Variable]) -> String {
     xml
 }
 
-/// SystemStructure.ssd.
-fn system_structure(components: &[Component]) -> String {
+/// The system structures of the archive: (file, name, the case its components bind).
+/// SystemStructure.ssd, the default of SSP 1.0, is case 1.
+const STRUCTURES: [(&str, &str, u8); 2] =
+    [("SystemStructure.ssd", "BallScrewServo", 1), ("Case2.ssd", "BallScrewServo_case2", 2)];
+
+/// A system structure whose components bind the parameter sets of `case` (and nothing else).
+fn system_structure(components: &[Component], name: &str, case: u8) -> String {
     let mut xml = format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssd:SystemStructureDescription xmlns:ssd=\"{SSD}\" xmlns:ssc=\"{SSC}\" xmlns:osp=\"{OSP}\" version=\"1.0\" name=\"BallScrewServo\">\n  <ssd:System name=\"BallScrewServo\" description=\"Ball-screw servo with LuGre friction (plant) and the friction-compensating controller (ctrl), wired as in the interface contract\">\n    <ssd:Elements>\n"
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssd:SystemStructureDescription xmlns:ssd=\"{SSD}\" xmlns:ssc=\"{SSC}\" xmlns:osp=\"{OSP}\" version=\"1.0\" name=\"{name}\">\n  <ssd:System name=\"BallScrewServo\" description=\"Ball-screw servo with LuGre friction (plant) and the friction-compensating controller (ctrl), wired as in the interface contract\">\n    <ssd:Elements>\n"
     );
     for c in components {
         xml.push_str(&format!(
@@ -149,11 +157,10 @@ fn system_structure(components: &[Component]) -> String {
             c.name, c.identifier
         ));
         xml.push_str(&connectors(c.name, c.variables));
-        xml.push_str("        <ssd:ParameterBindings>\n");
-        for case in [1, 2] {
-            xml.push_str(&format!("          <ssd:ParameterBinding source=\"resources/case{case}/{}.ssv\"/>\n", c.name));
-        }
-        xml.push_str("        </ssd:ParameterBindings>\n      </ssd:Component>\n");
+        xml.push_str(&format!(
+            "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding source=\"resources/case{case}/{}.ssv\"/>\n        </ssd:ParameterBindings>\n      </ssd:Component>\n",
+            c.name
+        ));
     }
     xml.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
     for (start, start_connector, end, end_connector) in CONNECTIONS {
@@ -171,7 +178,8 @@ fn system_structure(components: &[Component]) -> String {
 
 /// Every file of the SSP archive but the FMUs: (path in the archive, content).
 pub fn documents(components: &[Component]) -> Vec<(String, String)> {
-    let mut files = vec![("SystemStructure.ssd".to_string(), system_structure(components))];
+    let mut files: Vec<(String, String)> =
+        STRUCTURES.iter().map(|(file, name, case)| (file.to_string(), system_structure(components, name, *case))).collect();
     for case in [1u8, 2] {
         let set_name = format!("case{case}");
         let mut system_set = Vec::new();
