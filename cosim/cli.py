@@ -65,8 +65,9 @@ def _check_fmus(parser, *paths):
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cosim", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--fmus", metavar="DIR", help="folder of the FMUs (default: $FRICTIONFMU_DIST, else dist/); "
-                   "read before anything is loaded, see cosim/__main__.py")
+    fmus_help = ("folder of the FMUs (default: $FRICTIONFMU_DIST, else dist/); before or after the "
+                 "subcommand; read before anything is loaded, see cosim/__main__.py")
+    p.add_argument("--fmus", metavar="DIR", help=fmus_help)
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(sp):
@@ -115,7 +116,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .sweep import add_parser as add_sweep_parser  # imports no Dask until the command runs
     add_sweep_parser(sub)
+    # `python -m cosim run --fmus DIR` as well as `python -m cosim --fmus DIR run`, for every
+    # subcommand. SUPPRESS: a subcommand without it keeps the value given before it.
+    for subcommand in sub.choices.values():
+        subcommand.add_argument("--fmus", metavar="DIR", default=argparse.SUPPRESS, help=fmus_help)
     return p
+
+
+def _check_fmus_folder(args, parser):
+    """The FMU paths were resolved when cosim was imported (cosim.loop.fmu_folder), from --fmus
+    wherever python -m cosim found it: a folder here that is not that one (main() called from
+    Python after the import, or two different --fmus) would be silently ignored."""
+    if getattr(args, "fmus", None) and Path(args.fmus).resolve() != DIST.resolve():
+        parser.error(f"--fmus {args.fmus}: the FMU folder in use is {DIST}; --fmus takes effect on the "
+                     "command line of `python -m cosim` (given once) or as FRICTIONFMU_DIST before "
+                     "cosim is imported")
 
 
 def cmd_run(args, parser) -> int:
@@ -208,6 +223,7 @@ def cmd_bench(args, parser) -> int:
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    _check_fmus_folder(args, parser)
     sub = {a.dest: a for a in parser._actions if isinstance(a, argparse._SubParsersAction)}["command"]
     from .identify_cli import cmd_identify
     from .sweep import cmd as cmd_sweep

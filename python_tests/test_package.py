@@ -66,3 +66,41 @@ def test_fmus_folder_from_the_option_and_the_environment(tmp_path):
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert "--fmus DIR or FRICTIONFMU_DIST" in done.stderr and str(missing) in done.stderr
     assert str(ROOT) not in done.stderr
+
+
+def test_fmus_option_after_the_subcommand(tmp_path, capsys):
+    from cosim.cli import build_parser, main
+    parser = build_parser()
+    subcommands = next(a for a in parser._actions if a.dest == "command").choices
+    assert {"run", "study", "sensing", "bench", "identify", "sweep"} <= set(subcommands)
+    for name in subcommands:
+        assert parser.parse_args([name, "--fmus", "D"]).fmus == "D", name
+        assert parser.parse_args(["--fmus", "D", name]).fmus == "D", name
+        assert parser.parse_args([name]).fmus is None, name
+    # On the command line, after the subcommand: the folder is used (a run on the copy; a usage
+    # error naming the empty folder, not the checkout's dist/).
+    copy = tmp_path / "fmus"
+    copy.mkdir()
+    for name in ("LuGreBallScrew.fmu", "FrictionController.fmu"):
+        shutil.copy(DIST / name, copy / name)
+    elsewhere = tmp_path / "work"
+    elsewhere.mkdir()
+    done = run_cli(["run", "--fmus", str(copy), "--stop", "1", "--out", "after.csv"], elsewhere)
+    assert done.returncode == 0, done.stderr
+    assert (elsewhere / "after.csv").is_file() and "RMS e" in done.stdout
+    missing = tmp_path / "empty"
+    missing.mkdir()
+    done = run_cli(["run", "--stop", "1", "--fmus", str(missing)], elsewhere)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert str(missing) in done.stderr and str(ROOT) not in done.stderr
+    # Two different folders, or one given to main() after cosim chose its folder at import: an
+    # error rather than a folder silently ignored.
+    done = run_cli(["--fmus", str(copy), "run", "--fmus", str(missing), "--stop", "1"], elsewhere)
+    assert done.returncode == 2 and "--fmus" in done.stderr and "Traceback" not in done.stderr
+    try:
+        main(["run", "--fmus", str(copy), "--stop", "1"])
+    except SystemExit as exc:
+        assert exc.code == 2
+    else:
+        raise AssertionError("main() ran with an --fmus folder it does not use")
+    assert "FMU folder in use" in capsys.readouterr().err
