@@ -68,8 +68,9 @@ pub fn install_missing(linkers: &[&Linker]) {
     // apt-get (an unattended upgrade, a second build) is waited for instead of failing at once.
     let sudo = if root { "" } else { "sudo -n " };
     let apt = format!("{sudo}apt-get -qq -o DPkg::Lock::Timeout=300");
+    // install even when update fails (offline with lists already there): its status decides.
     let script = format!(
-        "export DEBIAN_FRONTEND=noninteractive; {apt} update && {apt} install -y --no-install-recommends {list}"
+        "export DEBIAN_FRONTEND=noninteractive; {apt} update; {apt} install -y --no-install-recommends {list}"
     );
     match Command::new("sh").args(["-c", &script]).output() {
         Ok(o) if o.status.success() => {}
@@ -80,5 +81,32 @@ pub fn install_missing(linkers: &[&Linker]) {
             };
             eprintln!("package: WARNING: could not install {list} ({detail}); install them by hand (Debian/Ubuntu: apt-get install {list})");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{links, Linker};
+
+    #[test]
+    fn the_probe_links_with_the_host_compiler_and_names_a_missing_one() {
+        // The host's cc (gcc, which scripts/system-deps.sh installs for the tests) links.
+        assert_eq!(links(&Linker { command: "cc", packages: &[] }), Ok(()));
+        let missing = links(&Linker { command: "frictionfmu-no-such-gcc", packages: &[] }).unwrap_err();
+        assert!(missing.contains("frictionfmu-no-such-gcc is not available"), "{missing}");
+    }
+
+    #[test]
+    fn a_link_without_the_c_runtime_fails_with_the_linker_message() {
+        // A compiler whose link lacks a library, as aarch64-linux-gnu-gcc without
+        // libc6-dev-arm64-cross lacks crti.o: the message is ld's line, not collect2's summary.
+        let script = std::env::temp_dir().join(format!("frictionfmu-fake-gcc-{}", std::process::id()));
+        std::fs::write(&script, "#!/bin/sh\nexec cc \"$@\" -lfrictionfmu_missing_runtime\n").unwrap();
+        let _ = std::process::Command::new("chmod").arg("+x").arg(&script).status();
+        let command: &'static str = Box::leak(script.display().to_string().into_boxed_str());
+        let failed = links(&Linker { command, packages: &[] }).unwrap_err();
+        let _ = std::fs::remove_file(&script);
+        assert!(failed.contains("cannot link a shared library") && failed.contains("frictionfmu_missing_runtime"), "{failed}");
+        assert!(!failed.contains("collect2"), "{failed}");
     }
 }
