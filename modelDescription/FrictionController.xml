@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{1e1cd065-9e2f-be12-a695-3dc0c6b2541f}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{125d0608-bc7d-8eb9-e053-34af27052766}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -250,6 +250,14 @@
     <!-- index 51 -->
     <ScalarVariable name="qdot_hat" valueReference="50" causality="output" variability="discrete" initial="calculated" description="Velocity the law used: the qdot input (velocity_source = 0) or its estimate">
       <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- index 52 -->
+    <ScalarVariable name="bandwidth_cap" valueReference="51" causality="parameter" variability="fixed" initial="exact" description="1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer&apos;s Phi*s coupling capped at 0.8/sample_period (no change at the paper&apos;s 4 ms); 0 = the gains exactly as given; contract v3">
+      <Integer min="0" max="1" start="1"/>
+    </ScalarVariable>
+    <!-- index 53 -->
+    <ScalarVariable name="input_timing" valueReference="52" causality="parameter" variability="fixed" initial="exact" description="0 = the inputs set before doStep(t, h) are the values at t (the standard); 1 = they are the plant&apos;s values at t + h (a master that steps the plant first and passes its end-of-step outputs): the sample of that doStep&apos;s end is taken from them and its u serves [t + h, t + 2h); the inputs at the start time are those set before the first doStep; contract v3">
+      <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

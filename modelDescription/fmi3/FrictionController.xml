@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="FrictionController" instantiationToken="{fbc43512-ea06-bfe4-a2f7-58fc2d3be9e3}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="FrictionController" instantiationToken="{27cdbdbb-1dce-3a36-4661-acde85dd4d00}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="true" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -47,7 +47,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="20" stepSize="0.004"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="51" causality="independent" variability="continuous" description="Simulation time" unit="s"/>
+    <Float64 name="time" valueReference="53" causality="independent" variability="continuous" description="Simulation time" unit="s"/>
     <Float64 name="q" valueReference="0" causality="input" variability="continuous" description="Measured position" unit="rad" start="0.0"/>
     <Float64 name="qdot" valueReference="1" causality="input" variability="continuous" description="Measured velocity" unit="rad/s" start="0.0"/>
     <Float64 name="q_ref" valueReference="2" causality="input" variability="continuous" description="External reference position, used when reference = 0" unit="rad" start="0.0"/>
@@ -99,6 +99,8 @@
     <Int32 name="velocity_source" valueReference="48" causality="parameter" variability="fixed" initial="exact" description="Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the mode&apos;s friction estimate, corrected by the q input. With 1 and 2 the qdot input is ignored" min="0" max="2" start="0"/>
     <Float64 name="velocity_observer_bandwidth" valueReference="49" causality="parameter" variability="fixed" initial="exact" description="velocity_source = 2: the observer&apos;s triple pole (&gt; 0)" unit="rad/s" start="50.0"/>
     <Float64 name="qdot_hat" valueReference="50" causality="output" variability="discrete" initial="calculated" description="Velocity the law used: the qdot input (velocity_source = 0) or its estimate" unit="rad/s"/>
+    <Int32 name="bandwidth_cap" valueReference="51" causality="parameter" variability="fixed" initial="exact" description="1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer&apos;s Phi*s coupling capped at 0.8/sample_period (no change at the paper&apos;s 4 ms); 0 = the gains exactly as given; contract v3" min="0" max="1" start="1"/>
+    <Int32 name="input_timing" valueReference="52" causality="parameter" variability="fixed" initial="exact" description="0 = the inputs set before doStep(t, h) are the values at t (the standard); 1 = they are the plant&apos;s values at t + h (a master that steps the plant first and passes its end-of-step outputs): the sample of that doStep&apos;s end is taken from them and its u serves [t + h, t + 2h); the inputs at the start time are those set before the first doStep; contract v3" min="0" max="1" start="0"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="5" dependencies="0 1 2 3 4"/>
