@@ -1,11 +1,11 @@
-"""Randomised FMI call-sequence fuzzing of both FMUs (python_tests/hostile/fuzz.py), in subprocesses,
-and of their FMI 3.0 archives (hostile/fuzz3.py, model keys plant3, ctrl3; HOSTILE_FUZZ3_SEQUENCES,
-default 8000, over 2 shards per FMU; rerun one with `fuzz3.py - MODEL SEED N`).
+"""Randomised FMI call-sequence fuzzing of both FMUs, FMI 2.0 (model keys plant, ctrl) and FMI 3.0
+(plant3, ctrl3), with one fuzzer (python_tests/hostile/fuzz.py), in subprocesses.
 
-Seeded and bounded: HOSTILE_FUZZ_SEED (default 20251212) and HOSTILE_FUZZ_SEQUENCES (default 4000,
-split over 2 shards per FMU). Each shard must exit 0 within its timeout (no crash, no hang) and report
-no violation of the state-machine model (see fuzz.py). A violation is printed with its seed,
-sequence number and call log; rerun one shard with
+Seeded and bounded: HOSTILE_FUZZ_SEED (default 20251212), HOSTILE_FUZZ_SEQUENCES (FMI 2.0, default
+4000) and HOSTILE_FUZZ3_SEQUENCES (FMI 3.0, default 8000), each split over 2 shards per FMU. Each
+shard must exit 0 within its timeout (no crash, no hang) and report no violation of the
+state-machine model (see fuzz.py). A violation is printed with its seed, sequence number and call
+log; rerun one shard with
     .venv/bin/python python_tests/hostile/fuzz.py - MODEL SEED N
 """
 import os
@@ -23,24 +23,21 @@ SHARDS_PER_MODEL = 2
 TIMEOUT = 120
 SEQUENCES3 = int(os.environ.get("HOSTILE_FUZZ3_SEQUENCES", "8000"))
 SHARDS = [(model, SEED + 7919 * k) for model in fmi.MODELS for k in range(SHARDS_PER_MODEL)]
-SHARDS3 = [(model, SEED + 7919 * k) for model in ("plant3", "ctrl3") for k in range(SHARDS_PER_MODEL)]
+SHARDS3 = [(model + "3", SEED + 7919 * k) for model in fmi.MODELS for k in range(SHARDS_PER_MODEL)]
 
 
 @pytest.fixture(scope="session")
 def fuzz_runs(tmp_path_factory):
     for ident in fmi.MODELS.values():
-        for archive in (fmi.DIST / f"{ident}.fmu", fmi.DIST / "fmi3" / f"{ident}.fmu"):
+        for archive in (fmi.archive(ident, 2), fmi.archive(ident, 3)):
             if not archive.is_file():
                 pytest.fail(f"{archive} missing: build it with `cargo run --release --bin package` in the checkout", pytrace=False)
     root = fmi.extract_all(tmp_path_factory.mktemp("fuzz_fmus"))
     per_shard = max(1, SEQUENCES // len(SHARDS))
     per_shard3 = max(1, SEQUENCES3 // len(SHARDS3))
     runs = [runner.Run(f"fuzz {model} seed {seed}",
-                       [runner.PYTHON, str(runner.HERE / "fuzz.py"), str(root), model, str(seed), str(per_shard)],
-                       TIMEOUT) for model, seed in SHARDS]
-    runs += [runner.Run(f"fuzz3 {model} seed {seed}",
-                        [runner.PYTHON, str(runner.HERE / "fuzz3.py"), str(root), model, str(seed), str(per_shard3)],
-                        TIMEOUT) for model, seed in SHARDS3]
+                       [runner.PYTHON, str(runner.HERE / "fuzz.py"), str(root), model, str(seed), str(n)],
+                       TIMEOUT) for shards, n in ((SHARDS, per_shard), (SHARDS3, per_shard3)) for model, seed in shards]
     done = runner.run_all(runs)
     seqs = sum(r.records[0]["sequences"] for r in done if r.records)
     calls = sum(r.records[0]["calls"] for r in done if r.records)
@@ -68,8 +65,7 @@ def test_fuzz_shard(fuzz_runs, model, seed):
         for v in r["violations"][:8]:
             lines.append(f"- {v['message']}")
             if "calls" in v:
-                script = "fuzz3.py" if model.endswith("3") else "fuzz.py"
-                lines.append(f"  reproduce: {script} - {model} {v['seed']} {v['sequence'] + 1} (sequence {v['sequence']}); calls:")
+                lines.append(f"  reproduce: fuzz.py - {model} {v['seed']} {v['sequence'] + 1} (sequence {v['sequence']}); calls:")
                 lines.extend("    " + c for c in v["calls"][-15:])
         pytest.fail(f"{model} seed {seed}: {r['n_violations']} violations of the state-machine model:\n"
                     + "\n".join(lines), pytrace=False)

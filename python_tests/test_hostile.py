@@ -1,13 +1,13 @@
 """Hostile-caller tests of both FMUs (dist/LuGreBallScrew.fmu, dist/FrictionController.fmu) and
-of their FMI 3.0 archives (dist/fmi3/*.fmu; probes with model keys plant3, ctrl3: hostile/probes3.py
-against hostile/table3.py, the FMI 3.0 Co-Simulation state table).
+of their FMI 3.0 archives (dist/fmi3/*.fmu): one suite, hostile/probes.py, run for the model keys
+plant, ctrl (FMI 2.0) and plant3, ctrl3 (FMI 3.0); probes.ONE_VERSION lists the few that apply to
+one version only, and why.
 
 Every probe runs in a subprocess (python_tests/hostile/probe.py), many per process, risky ones
 alone, so that a segfault, abort or hang is a test failure instead of killing pytest. Expected
-answers are those of the FMI 2.0 standard: refused calls return fmi2Error (or fmi2Discard where
-the standard says so) with a logged message and leave the instance usable; nothing crashes,
-hangs or disturbs another instance. See hostile/probes.py for the probes, hostile/table.py for
-the state table they check against.
+answers are those of the standard of the version (hostile/table.py, hostile/table3.py): refused
+calls return Error (or Discard where the standard says so) with a logged message and leave the
+instance usable; nothing crashes, hangs or disturbs another instance.
 """
 import collections
 import pathlib
@@ -29,7 +29,7 @@ ISOLATED_TIMEOUT = 60  # generous: a hang still fails, a slow CI machine does no
 @pytest.fixture(scope="session")
 def fmu_root(tmp_path_factory):
     for ident in fmi.MODELS.values():
-        for archive in (fmi.DIST / f"{ident}.fmu", fmi.DIST / "fmi3" / f"{ident}.fmu"):
+        for archive in (fmi.archive(ident, 2), fmi.archive(ident, 3)):
             if not archive.is_file():
                 pytest.fail(f"{archive} missing: build it with `cargo run --release --bin package` in the checkout", pytrace=False)
     return fmi.extract_all(tmp_path_factory.mktemp("hostile_fmus"))

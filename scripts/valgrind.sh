@@ -1,12 +1,11 @@
 #!/usr/bin/env bash
-# Memcheck of both packaged FMUs, FMI 2.0 and FMI 3.0: scripts/valgrind_loop.c (a small C master,
-# no Python under valgrind) dlopen()s binaries/linux64/<id>.so from each unpacked dist/*.fmu and
-# loops instantiate / initialise / steps with setReal-getReal / FMU state
-# get-serialise-deserialise-set (when the modelDescription says canSerializeFMUstate="true") /
-# reset / terminate / free; scripts/valgrind_loop3.c does the same with the FMI 3.0 functions over
-# binaries/x86_64-linux/<id>.so of each dist/fmi3/*.fmu (fmi3InstantiateCoSimulation with the
-# non-variadic logger, eventModeUsed alternating, Float64 with nValues, fmi3DoStep with its four
-# out-pointers, and a few refused calls for the error paths).
+# Memcheck of both packaged FMUs, FMI 2.0 and FMI 3.0: scripts/valgrind_loop.c (one small C master
+# for both versions, its first argument the version; no Python under valgrind) dlopen()s
+# binaries/linux64/<id>.so of each unpacked dist/*.fmu and binaries/x86_64-linux/<id>.so of each
+# dist/fmi3/*.fmu and loops instantiate / initialise / steps with set-get of the Real (Float64)
+# variables / FMU state get-serialise-deserialise-set (when the modelDescription says the FMU can) /
+# reset / terminate / free, with a few refused calls for the error paths (FMI 3.0: eventModeUsed
+# alternating, nValues, fmi3DoStep's four out-pointers).
 # Fails on any memcheck error (invalid read/write, uninitialised use, ...) and on definitely lost
 # bytes. Usage: scripts/valgrind.sh [ITERATIONS [STEPS]]   (defaults 50 and 300; FMI 3.0 runs
 # half the iterations, its loop covers more functions per iteration)
@@ -21,7 +20,6 @@ done
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 gcc -O1 -g -Wall -Wextra -o "$work/valgrind_loop" scripts/valgrind_loop.c -ldl -lm
-gcc -O1 -g -Wall -Wextra -o "$work/valgrind_loop3" scripts/valgrind_loop3.c -ldl -lm
 
 # Per FMU: unzip, then read from its modelDescription the identifier, GUID (FMI 3.0: the
 # instantiationToken), the capability flags, and the value references of the Real (FMI 3.0:
@@ -60,15 +58,15 @@ iterations3=$(( (iterations + 1) / 2 ))
 for fmu in LuGreBallScrew FrictionController fmi3/LuGreBallScrew fmi3/FrictionController; do
     name=${fmu//\//-}   # fmi3-LuGreBallScrew
     case $fmu in
-        fmi3/*) master="$work/valgrind_loop3" n=$iterations3 ;;
-        *) master="$work/valgrind_loop" n=$iterations ;;
+        fmi3/*) version=3 n=$iterations3 ;;
+        *) version=2 n=$iterations ;;
     esac
     read -r so guid uri state ins outs int_vr int_values <<<"$(describe "dist/$fmu.fmu" "$work/$name")"
     log="$work/$name.valgrind.log"
     start=$(date +%s%N)
     if valgrind --tool=memcheck --leak-check=full --errors-for-leak-kinds=definite \
         --error-exitcode=1 --log-file="$log" \
-        "$master" "$so" "$guid" "$uri" "$n" "$steps" "$state" "$ins" "$outs" \
+        "$work/valgrind_loop" "$version" "$so" "$guid" "$uri" "$n" "$steps" "$state" "$ins" "$outs" \
         ${int_vr:+"$int_vr" "$int_values"}; then
         result=ok
         passed=$((passed + 1))

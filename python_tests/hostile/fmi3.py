@@ -1,30 +1,14 @@
-"""Raw ctypes access to an FMI 3.0 Co-Simulation binary (dist/fmi3/*.fmu), for hostile-caller
-probes: the FMI 3.0 twin of fmi.py.
+"""The FMI 3.0 binding of fmi.py: all 75 functions of fmi3Functions.h, the non-variadic
+fmi3LogMessageCallback, and the calls whose arguments are FMI 3.0's own (the experiment given to
+fmi3EnterInitializationMode, nValues, fmi3DoStep's four out-pointers, Event Mode with
+eventModeUsed, the independent variable `time` for the time reached)."""
+from ctypes import CFUNCTYPE, byref, c_bool, c_char_p, c_double, c_int, c_int32, c_size_t, c_uint32, c_uint64, c_void_p
 
-All 75 functions of fmi3Functions.h are declared with `c_void_p` for their pointer arguments, so a
-probe can pass NULL (None), a ctypes array, `byref(...)` or a raw address. The log callback is the
-non-variadic fmi3LogMessageCallback; messages are collected per instance, dispatched by
-instanceEnvironment, as (instance name, status, category, message) like fmi.py's records.
-
-Model keys: "plant3" and "ctrl3" (fmi.py keeps "plant" and "ctrl" for FMI 2.0). Works on the
-copies that fmi.extract_all unpacks under ROOT/fmi3/<identifier>.
-"""
-import itertools
-import pathlib
-from ctypes import (CDLL, CFUNCTYPE, byref, c_bool, c_char_p, c_double, c_int, c_int32, c_size_t, c_uint32,
-                    c_uint8, c_void_p)
-
-from fmpy import read_model_description
-
-from .fmi import OK, WARNING, DISCARD, ERROR, FATAL, VALID_STATUSES, sname  # noqa: F401
-
-MODELS3 = {"plant3": "LuGreBallScrew", "ctrl3": "FrictionController"}
-# The FMI 2.0 key of the same model (for the foreign-blob probes).
-FMI2_KEY = {"plant3": "plant", "ctrl3": "ctrl"}
+from . import fmi, table3
+from .table3 import VALUE_TYPES
+from .fmi import OK, WARNING, doubles, ints, uints
 
 V, I, D, Z, B, U = c_void_p, c_int, c_double, c_size_t, c_bool, c_uint32
-VALUE_TYPES = ["Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64",
-               "Boolean", "String"]
 SIGNATURES = {
     "fmi3GetVersion": (c_char_p, []),
     "fmi3SetDebugLogging": (I, [V, B, Z, V]),
@@ -82,157 +66,126 @@ SIGNATURES = {
 }
 assert len(SIGNATURES) == 75
 INSTANTIATE = ("fmi3InstantiateModelExchange", "fmi3InstantiateCoSimulation", "fmi3InstantiateScheduledExecution")
-# The functions taking an instance (all but fmi3GetVersion and the three fmi3Instantiate*).
-INSTANCE_FUNCTIONS = [n for n in SIGNATURES if n != "fmi3GetVersion" and n not in INSTANTIATE]
 
 # ------------------------------------------------------------------ logging
 LOG_MESSAGE = CFUNCTYPE(None, c_void_p, c_int, c_char_p, c_char_p)
-_captures = {}
-_names = {}
-_ids = itertools.count(1)
-
-
-def _dispatch(env, status, category, message):
-    capture = _captures.get(env)
-    if capture is not None:
-        capture.append((_names.get(env, b""), status, category or b"", message or b""))
-
-
-_LOGGER = LOG_MESSAGE(_dispatch)  # alive for the whole process
+_LOGGER = LOG_MESSAGE(lambda env, status, category, message: fmi.dispatch(env, None, status, category, message))
 NULL_LOGGER = LOG_MESSAGE()
 
 
-def new_environment(name=b""):
-    env = next(_ids)
-    records = []
-    _captures[env] = records
-    _names[env] = name or b""
-    return env, records
+class Instance3(fmi.Instance):
+    """An fmi3Instance (Co-Simulation). Extra keywords: early_return_allowed, required (the
+    requiredIntermediateVariables). After each fmi3DoStep, step_out holds its out-arguments
+    (eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime)."""
 
+    REFUSED_INSTANTIATIONS = [
+        ("a required intermediate variable", lambda fmu: dict(required=[fmu.float_inputs[0]]), lambda fmu: True),
+    ]
 
-# ------------------------------------------------------------------ arrays
-def uints(values):
-    return (c_uint32 * max(len(values), 1))(*[v & 0xFFFFFFFF for v in values])
-
-
-def doubles(values):
-    return (c_double * max(len(values), 1))(*values)
-
-
-def int32s(values):
-    return (c_int32 * max(len(values), 1))(*values)
-
-
-class Fmu3:
-    """One FMI 3.0 FMU binary loaded with ctypes plus its model description."""
-
-    def __init__(self, root, key):
-        self.key = key
-        self.ident = MODELS3[key]
-        self.fmi_version = 3
-        self.dir = pathlib.Path(root) / "fmi3" / self.ident
-        self.md = read_model_description(str(self.dir / "modelDescription.xml"))
-        self.token = self.md.guid  # fmpy's name for the instantiationToken
-        self.lib = CDLL(str(self.dir / "binaries" / "x86_64-linux" / f"{self.ident}.so"))
-        for name, (restype, argtypes) in SIGNATURES.items():
-            f = getattr(self.lib, name)
-            f.restype = restype
-            f.argtypes = argtypes
-        cs = self.md.coSimulation
-        self.can_get_set_state = bool(cs.canGetAndSetFMUstate)
-        self.can_serialize = bool(cs.canSerializeFMUstate)
-        self.has_event_mode = bool(cs.hasEventMode)
-        self.variables = list(self.md.modelVariables)
-        self.vars = {v.name: v for v in self.variables}
-        self.by_vr = {v.valueReference: v for v in self.variables}
-        self.max_vr = max(self.by_vr)
-        self.independent = [v for v in self.variables if v.causality == "independent"]
-        self.inputs = [v for v in self.variables if v.causality == "input"]
-        self.outputs = [v for v in self.variables if v.causality == "output"]
-        self.params = [v for v in self.variables if v.causality == "parameter"]
-        self.float_inputs = [v.valueReference for v in self.inputs if v.type == "Float64"]
-        self.float_outputs = [v.valueReference for v in self.outputs if v.type == "Float64"]
-        self.floats = [v.valueReference for v in self.variables if v.type == "Float64"]
-        self.int_params = [v for v in self.params if v.type == "Int32"]
-        self.float_params = [v for v in self.params if v.type == "Float64"]
-        self.tunable_float_params = [v for v in self.float_params if v.variability == "tunable"]
-        self.fixed_float_params = [v for v in self.float_params if v.variability == "fixed"]
-        de = self.md.defaultExperiment
-        self.step = float(de.stepSize) if de is not None and de.stepSize else 0.004
-
-    def start(self, v):
-        if v.start is None:
-            return None
-        return int(v.start) if v.type == "Int32" else float(v.start)
-
-
-class Instance3:
-    """An fmi3Instance of `fmu` (or NULL if fmi3InstantiateCoSimulation refused)."""
-
-    def __init__(self, fmu, name=b"hostile3", token=None, logging_on=False, event_mode_used=False,
-                 early_return_allowed=False, logger="proxy", resource=None, required=None):
-        self.fmu = fmu
-        self.lib = fmu.lib
-        self.event_mode_used = event_mode_used
-        self.logger = logger
-        self.env, self.records = new_environment(name)
-        token = fmu.token.encode() if token is None else token
-        if resource is None:
-            resource = (str(fmu.dir / "resources") + "/").encode()
+    def _instantiate(self, name, token, logging_on, logger, resource, early_return_allowed=False, required=None):
+        if resource is None and not self.null_resource:
+            resource = (str(self.fmu.dir / "resources") + "/").encode()
         log = _LOGGER if logger == "proxy" else NULL_LOGGER
         req = uints(required) if required else None
-        self.c = self.lib.fmi3InstantiateCoSimulation(name, token, resource, False, logging_on, event_mode_used,
-                                                     early_return_allowed, req, len(required or []), self.env, log,
-                                                     None)
-        self.freed = False
+        self.step_out = None
+        self.terminate_simulation = False
+        return self.lib.fmi3InstantiateCoSimulation(name, token, resource, False, bool(logging_on),
+                                                    self.event_mode_used, early_return_allowed, req,
+                                                    len(required or []), self.env, log, None)
 
-    # -- log (as fmi.Instance)
-    def messages(self, min_status=OK):
-        return [m.decode("utf-8", "replace") for _, s, _, m in self.records if s >= min_status]
+    def enter_statuses(self, start=0.0, stop=None, tol=None):
+        return [self.call("fmi3EnterInitializationMode", tol is not None, tol or 0.0, start, stop is not None,
+                          0.0 if stop is None else stop)]
 
-    def errors(self):
-        return self.messages(ERROR)
+    def other_type_call(self, fn, n):
+        if fn.endswith("Binary"):
+            return self.call(fn, uints([0, 1]) if n else None, n, (c_size_t * 2)() if n else None,
+                             (c_void_p * 2)() if n else None, n)
+        return self.call(fn, uints([0, 1]) if n else None, n, (c_double * 2)() if n else None, n)
 
-    def clear_log(self):
-        self.records.clear()
+    def enter_mode(self):
+        return self.enter()
 
-    def dump(self, last=6):
-        return " | ".join(f"[{sname(s)}] {m.decode('utf-8', 'replace')}" for _, s, _, m in self.records[-last:])
+    def refusal(self, fn, state, legal):
+        T = table3
+        if legal:
+            return None
+        if T.model_exchange_only(self.fmu.key, fn):
+            if state in T.ME_PHASES[fn]:
+                return "Model Exchange only", False, _says_me_on_cs(fn), False
+            return "Model Exchange only", False, _says_illegal_in(fn, state), False
+        if fn in T.UNSUPPORTED:
+            return "not provided", False, _says_not_supported(fn), False
+        if fn in T.EVENT_MODE_ONLY and state in T.LEGAL[fn]:
+            return "illegal in this state", False, _says_event_mode_used, False
+        return "illegal in this state", False, _says_illegal, False
 
-    # -- calls
-    def call(self, name, *args):
-        return getattr(self.lib, name)(self.c, *args)
+    def call_other(self, fn, t, state, extra):
+        fmu = self.fmu
+        out0, in0 = fmu.float_outputs[0], fmu.float_inputs[0]
+        if fn == "fmi3UpdateDiscreteStates":
+            r = self.update_discrete_states()
+            extra["expect"] = [("flags", r[1:6], (False,) * 5)]
+            return r[0]
+        if fn.startswith(("fmi3Get", "fmi3Set")) and fn[7:] in VALUE_TYPES + ["Binary"]:
+            # a type the model has no variables of: an empty call is valid
+            if fn.endswith("Binary"):
+                return self.call(fn, None, 0, None, None, 0)
+            return self.call(fn, None, 0, None, 0)
+        if fn == "fmi3GetNumberOfVariableDependencies":
+            return self.call(fn, out0, byref(c_size_t(99)))
+        if fn == "fmi3GetVariableDependencies":
+            n = c_size_t(0)
+            self.call("fmi3GetNumberOfVariableDependencies", out0, byref(n))
+            k = max(n.value, 1)
+            arrays = [(c_size_t * k)(), (c_uint32 * k)(), (c_size_t * k)(), (c_int32 * k)()]
+            return self.call(fn, out0, *arrays, n.value)
+        # -------- functions neither FMU provides: well-formed arguments
+        one_u, one_d, one_b = uints([out0]), doubles([0.0]), (c_bool * 1)()
+        u64 = (c_uint64 * 1)()
+        if fn in ("fmi3GetDirectionalDerivative", "fmi3GetAdjointDerivative"):
+            return self.call(fn, one_u, 1, uints([in0]), 1, doubles([1.0]), 1, one_d, 1)
+        if fn == "fmi3GetOutputDerivatives":
+            return self.call(fn, one_u, 1, ints([1]), one_d, 1)
+        if fn in ("fmi3GetClock", "fmi3SetClock"):
+            return self.call(fn, one_u, 1, one_b)
+        if fn == "fmi3GetIntervalDecimal":
+            return self.call(fn, one_u, 1, one_d, ints([0]))
+        if fn == "fmi3GetIntervalFraction":
+            return self.call(fn, one_u, 1, u64, (c_uint64 * 1)(), ints([0]))
+        if fn in ("fmi3GetShiftDecimal", "fmi3SetIntervalDecimal", "fmi3SetShiftDecimal"):
+            return self.call(fn, one_u, 1, one_d)
+        if fn in ("fmi3GetShiftFraction", "fmi3SetIntervalFraction", "fmi3SetShiftFraction"):
+            return self.call(fn, one_u, 1, u64, (c_uint64 * 1)(1))
+        if fn == "fmi3CompletedIntegratorStep":
+            return self.call(fn, True, byref(c_bool()), byref(c_bool()))
+        if fn == "fmi3SetTime":
+            return self.call(fn, 0.0)
+        if fn in ("fmi3SetContinuousStates", "fmi3GetContinuousStateDerivatives", "fmi3GetEventIndicators",
+                  "fmi3GetContinuousStates", "fmi3GetNominalsOfContinuousStates"):
+            return self.call(fn, one_d, 1)
+        if fn in ("fmi3GetNumberOfEventIndicators", "fmi3GetNumberOfContinuousStates"):
+            return self.call(fn, byref(c_size_t()))
+        if fn == "fmi3ActivateModelPartition":
+            return self.call(fn, 0, 0.0)
+        return self.call(fn)  # no arguments besides the instance
 
-    def enter(self, start=0.0, stop=None, tol=None):
-        return self.call("fmi3EnterInitializationMode", tol is not None, tol or 0.0, start, stop is not None,
-                         0.0 if stop is None else stop)
-
-    def exit(self):
-        return self.call("fmi3ExitInitializationMode")
-
-    def init(self, start=0.0, stop=None):
-        """enter + exit (+ updateDiscreteStates + enterStepMode with eventModeUsed): to Step Mode."""
-        st = [self.enter(start, stop), self.exit()]
-        if self.event_mode_used:
-            st += [self.update_discrete_states()[0], self.call("fmi3EnterStepMode")]
-        return st
-
-    def terminate(self):
-        return self.call("fmi3Terminate")
-
-    def reset(self):
-        return self.call("fmi3Reset")
+    def leave_event_mode(self):
+        """fmi3UpdateDiscreteStates + fmi3EnterStepMode: the statuses."""
+        return [self.update_discrete_states()[0], self.call("fmi3EnterStepMode")]
 
     def step(self, t, h, no_set_prior=True):
-        """(status, eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime)"""
         flags = [c_bool(True), c_bool(True), c_bool(True)]
         last = c_double(-12345.0)
         s = self.call("fmi3DoStep", t, h, no_set_prior, *(byref(f) for f in flags), byref(last))
-        return (s, *(f.value for f in flags), last.value)
+        self.step_out = (*(f.value for f in flags), last.value)
+        if s in (OK, WARNING):
+            self.terminate_simulation = flags[1].value
+        return s
 
-    def st(self, t, h):
-        """The status of fmi3DoStep only."""
-        return self.step(t, h)[0]
+    def terminated_flag(self):
+        """(OK, terminateSimulation of the last successful fmi3DoStep): the FMU asks to stop."""
+        return OK, int(self.terminate_simulation)
 
     def update_discrete_states(self):
         flags = [c_bool(True) for _ in range(5)]
@@ -240,94 +193,64 @@ class Instance3:
         s = self.call("fmi3UpdateDiscreteStates", *(byref(f) for f in flags), byref(nxt))
         return (s, *(f.value for f in flags), nxt.value)
 
-    def free(self):
-        if not self.freed and self.c:
-            self.lib.fmi3FreeInstance(self.c)
-        self.freed = True
+    def array_call(self, name, vrs, n_vrs, values, n_values):
+        return self.call(self.fmu.fn(name), vrs, n_vrs, values, n_values)
 
-    def get_float64(self, vrs, n_values=None):
-        out = doubles([0.0] * len(vrs))
-        s = self.call("fmi3GetFloat64", uints(vrs), len(vrs), out, len(vrs) if n_values is None else n_values)
-        return s, list(out)[:len(vrs)]
-
-    def set_float64(self, vrs, values, n_values=None):
-        return self.call("fmi3SetFloat64", uints(vrs), len(vrs), doubles(values),
-                         len(values) if n_values is None else n_values)
-
-    def get_int32(self, vrs, n_values=None):
-        out = int32s([0] * len(vrs))
-        s = self.call("fmi3GetInt32", uints(vrs), len(vrs), out, len(vrs) if n_values is None else n_values)
-        return s, list(out)[:len(vrs)]
-
-    def set_int32(self, vrs, values, n_values=None):
-        return self.call("fmi3SetInt32", uints(vrs), len(vrs), int32s(values),
-                         len(values) if n_values is None else n_values)
-
-    def get_fmu_state(self, holder=None):
-        holder = holder if holder is not None else c_void_p()
-        return self.call("fmi3GetFMUState", byref(holder)), holder
-
-    def set_fmu_state(self, holder):
-        return self.call("fmi3SetFMUState", holder)
-
-    def free_fmu_state(self, holder):
-        return self.call("fmi3FreeFMUState", byref(holder))
-
-    def serialize(self, holder):
-        """(status, bytes or None)"""
-        size = c_size_t(0)
-        s = self.call("fmi3SerializedFMUStateSize", holder, byref(size))
-        if s != OK:
-            return s, None
-        buf = (c_uint8 * max(size.value, 1))()
-        s = self.call("fmi3SerializeFMUState", holder, buf, size.value)
-        return s, bytes(buf)[:size.value]
-
-    def deserialize(self, blob):
-        holder = c_void_p()
-        buf = (c_uint8 * max(len(blob), 1)).from_buffer_copy(blob if blob else b"\0")
-        s = self.call("fmi3DeserializeFMUState", buf, len(blob), byref(holder))
-        return s, holder
+    def track_time(self):
+        s, t = self.get_float([self.fmu.independent[0].valueReference])
+        return s, t[0]
 
 
-STATES3 = ["Instantiated", "InitializationMode", "EventMode", "StepMode", "StepMode(eventModeUsed)", "Terminated",
-           "Error", "AfterReset"]
+# What the message of a refused call must say (the docstring completes "the message does not say").
+def _says_me_on_cs(fn):
+    def check(m):
+        """that it is a Model Exchange function on a Co-Simulation instance"""
+        return fn in m and "a Model Exchange function, but the instance was instantiated for Co-Simulation" in m
+    return check
 
 
-def failing_step(inst, t, h):
-    """Finite but absurd inputs, then fmi3DoStep at t; its status (Error expected)."""
-    vrs = inst.fmu.float_inputs
-    if inst.set_float64(vrs, [1e308] * len(vrs)) != OK:
-        return -1
-    return inst.st(t, h)
+def _says_illegal_in(fn, state):
+    def check(m):
+        """'illegal call sequence' in the state"""
+        return fn in m and f"illegal call sequence: not allowed in state {state}" in m
+    return check
 
 
-def drive_to(fmu, state, **kw):
-    """A fresh instance in `state` (one of STATES3). Returns (instance, problem or None).
-    EventMode and StepMode(eventModeUsed) use eventModeUsed = true, the others false."""
-    emu = state in ("EventMode", "StepMode(eventModeUsed)")
-    inst = Instance3(fmu, event_mode_used=emu, **kw)
-    if not inst.c:
-        return inst, "fmi3InstantiateCoSimulation returned NULL"
-    h = fmu.step
+def _says_not_supported(fn):
+    def check(m):
+        """'<function>: not supported'"""
+        return "not supported" in m and fn in m
+    return check
 
-    def done(st):
-        return inst, None if all(s == OK for s in st) else f"setup statuses {[sname(s) for s in st]}: {inst.dump()}"
 
-    if state == "Instantiated":
-        return inst, None
-    if state == "AfterReset":
-        return done(inst.init() + [inst.st(0.0, h), inst.reset()])
-    if state == "InitializationMode":
-        return done([inst.enter()])
-    if state == "EventMode":
-        return done([inst.enter(), inst.exit()])
-    st = inst.init() + [inst.st(0.0, h)]
-    if state in ("StepMode", "StepMode(eventModeUsed)"):
-        return done(st)
-    if state == "Terminated":
-        return done(st + [inst.terminate()])
-    if state == "Error":
-        s = failing_step(inst, h, h)
-        return inst, None if s == ERROR else f"could not reach Error by a failing fmi3DoStep (status {sname(s)})"
-    raise ValueError(state)
+def _says_event_mode_used(m):
+    """eventModeUsed"""
+    return "eventModeUsed" in m
+
+
+def _says_illegal(m):
+    """'illegal call sequence'"""
+    return "illegal call sequence" in m
+
+
+class Fmu3(fmi.Fmu):
+    """Beyond fmi.Fmu: the fuzzer's version-specific alphabet."""
+    VERSION = 3
+    OTHER_TYPES = tuple(g + t for t in VALUE_TYPES + ["Binary"] if t not in ("Float64", "Int32")
+                        for g in ("fmi3Get", "fmi3Set"))
+
+    def capability_refused(self, fn):
+        return False  # what these FMUs do not provide, the state table says (table3.UNSUPPORTED)
+
+    def always_refused(self):
+        return sorted(table3.UNSUPPORTED)
+
+    def fuzz_instantiation(self, rng):
+        return {"early_return_allowed": rng.random() < 0.3}
+
+    SIGNATURES = SIGNATURES
+    TABLE = table3
+    STATES = ["Instantiated", "InitializationMode", "EventMode", "StepMode", "StepMode(eventModeUsed)", "Terminated",
+              "Error", "AfterReset"]
+    NO_INSTANCE = ("fmi3GetVersion",) + INSTANTIATE
+    INSTANCE = Instance3

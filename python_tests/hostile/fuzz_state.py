@@ -1,10 +1,11 @@
-"""The fuzzers' FMU-state moves (get, set, free, serialize/deserialize), written once for FMI 2.0
-(fuzz.py) and FMI 3.0 (fuzz3.py). A fuzzer mixes in `FmuStateMoves` and names the functions of
-its version in STATE_FUNCTIONS; `expect` and `record` are the fuzzer's own."""
+"""The fuzzer's FMU-state moves (get, set, free, serialize/deserialize), FMI 2.0 and FMI 3.0 alike
+(the functions under their neutral names, versions.py). The fuzzer (fuzz.py) mixes in
+`FmuStateMoves`; `expect`, `record` and `fmu` are its own."""
 from __future__ import annotations
 
 from ctypes import byref, c_size_t, c_void_p
 
+from hostile import fmi
 from hostile.fmi import OK, ERROR, sname
 
 
@@ -13,19 +14,18 @@ class Violation(Exception):
 
 
 class FmuStateMoves:
-    # get, set, free, size, serialize, deserialize: the version's function names.
-    STATE_FUNCTIONS: dict = {}
-    # The byte type of a serialized state buffer.
-    STATE_BYTE = None
-    # FMI 2.0 also asks for the size of a NULL state when it has none.
-    PROBES_SIZE_OF_NULL = False
+    def state_fn(self, name):
+        """get, set, free, size, serialize, deserialize: the version's function."""
+        return self.fmu.fn({"get": "get_state", "set": "set_state", "free": "free_state", "size": "state_size",
+                            "serialize": "serialize", "deserialize": "deserialize"}[name])
 
     def free_of_null_must_succeed_or_fail(self, m) -> bool:
         """Whether fmiFreeFMUState(&NULL) must return OK or Error (not Warning/Discard/Fatal)."""
-        return True
+        fn = self.state_fn("free")
+        return self.fmu.table.legal(fn, m.state, m.event_mode_used) and not self.capability_refused(fn)
 
     def state_get(self, rng, inst, m, handles, log):
-        fn = self.STATE_FUNCTIONS["get"]
+        fn = self.state_fn("get")
         r = rng.random()
         if r < 0.05:
             s = inst.call(fn, None)
@@ -47,7 +47,7 @@ class FmuStateMoves:
                 handles.append([h, m.snapshot()])
 
     def state_set(self, rng, inst, m, handles, log):
-        fn = self.STATE_FUNCTIONS["set"]
+        fn = self.state_fn("set")
         if not handles or rng.random() < 0.1:
             s = inst.call(fn, None)
             self.record(fn, s, log, f"{fn}(NULL)")
@@ -56,12 +56,12 @@ class FmuStateMoves:
         h, snap = rng.choice(handles)
         s = inst.call(fn, h)
         self.record(fn, s, log, f"{fn}(state of {snap['state']} t={snap['time']})")
-        # A state the FMU saved is one it restores (probe ctrl3.fmi3.own_state_restorable).
+        # A state the FMU saved is one it restores (probe own_state_restorable).
         if self.expect(fn, m, s, True):
             m.restore(snap)
 
     def state_free(self, rng, inst, m, handles, log):
-        fn = self.STATE_FUNCTIONS["free"]
+        fn = self.state_fn("free")
         if not handles or rng.random() < 0.15:
             s = inst.call(fn, byref(c_void_p()))
             self.record(fn, s, log, f"{fn}(&NULL)")
@@ -79,13 +79,12 @@ class FmuStateMoves:
 
     def state_serialize(self, rng, inst, m, handles, log):
         """Size + serialize + deserialize (maybe of a damaged copy)."""
-        size_fn, serialize_fn, deserialize_fn = (self.STATE_FUNCTIONS[k] for k in ("size", "serialize", "deserialize"))
+        size_fn, serialize_fn, deserialize_fn = (self.state_fn(k) for k in ("size", "serialize", "deserialize"))
         if not handles:
-            if self.PROBES_SIZE_OF_NULL:
-                size = c_size_t(0)
-                s = inst.call(size_fn, None, byref(size))
-                self.record(size_fn, s, log, f"{size_fn}(NULL)")
-                self.expect(size_fn, m, s, False)
+            size = c_size_t(0)
+            s = inst.call(size_fn, None, byref(size))
+            self.record(size_fn, s, log, f"{size_fn}(NULL)")
+            self.expect(size_fn, m, s, False)
             blob = bytes(rng.randrange(256) for _ in range(rng.randint(0, 64)))
             ds, h2 = inst.deserialize(blob)
             self.record(deserialize_fn, ds, log, f"{deserialize_fn}(random {len(blob)} bytes)")
@@ -100,7 +99,7 @@ class FmuStateMoves:
         if not self.expect(size_fn, m, s, True):
             return
         n = size.value
-        buf = (self.STATE_BYTE * max(n, 1))()
+        buf = (fmi.BYTE * max(n, 1))()
         wrong = rng.random() < 0.1
         s = inst.call(serialize_fn, h, buf, n - 1 if wrong and n else n)
         self.record(serialize_fn, s, log, f"{serialize_fn}(size={'n-1' if wrong else 'n'})")

@@ -11,6 +11,8 @@ ALL = {INST, INIT, COMPLETE, FAILED, TERMINATED, ERROR}
 GET = {INIT, COMPLETE, FAILED, TERMINATED, ERROR}
 SET = {INST, INIT, COMPLETE}
 STATUS = {COMPLETE, FAILED, TERMINATED}
+STEPPING = COMPLETE  # where doStep is legal
+AFTER_INIT = {COMPLETE}  # initialised, not terminated
 
 LEGAL = {
     "fmi2SetDebugLogging": ALL,
@@ -77,5 +79,11 @@ def fmi_state(probe_state):
     return INST if probe_state == "AfterReset" else probe_state
 
 
-def legal(function, state):
+def legal(function, state, event_mode_used=False):
+    """Whether `function` may be called in `state` (event_mode_used: for table3.legal's signature)."""
     return fmi_state(state) in LEGAL[function]
+
+
+def next_state(function, state, event_mode_used=False):
+    """The state after a successful call of `function` in `state`."""
+    return TRANSITION.get(function) or fmi_state(state)

@@ -12,13 +12,16 @@ and Intermediate Update Mode are never entered: the FMUs have no structural para
 intermediate updates. "AfterReset" is Instantiated reached through fmi3Reset;
 "StepMode(eventModeUsed)" is StepMode of an instance created with eventModeUsed = true.
 """
-from .fmi3 import VALUE_TYPES
+VALUE_TYPES = ["Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64",
+               "Boolean", "String"]
 
 INST, INIT, EVENT, STEP, TERMINATED, ERROR = ("Instantiated", "InitializationMode", "EventMode", "StepMode",
                                               "Terminated", "Error")
 ALL = {INST, INIT, EVENT, STEP, TERMINATED, ERROR}
 GET = {INST, INIT, EVENT, STEP, TERMINATED, ERROR}  # Instantiated: start values (section 2.3.2)
 SET = {INST, INIT, EVENT, STEP}
+STEPPING = STEP  # where doStep is legal
+AFTER_INIT = {EVENT, STEP}  # initialised, not terminated
 NONE = set()
 
 LEGAL = {
@@ -130,7 +133,14 @@ def settable(variable, state):
     return fmi_state(state) in SETTABLE.get(key, set())
 
 
-def legal(function, state, event_mode_used):
+def legal(function, state, event_mode_used=False):
     if function in EVENT_MODE_ONLY and not event_mode_used:
         return False
     return fmi_state(state) in LEGAL[function]
+
+
+def next_state(function, state, event_mode_used=False):
+    """The state after a successful call of `function` in `state`."""
+    if function == "fmi3ExitInitializationMode":
+        return after_exit(event_mode_used)
+    return TRANSITION.get(function) or fmi_state(state)
