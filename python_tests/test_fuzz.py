@@ -28,10 +28,8 @@ SHARDS3 = [(model + "3", SEED + 7919 * k) for model in fmi.MODELS for k in range
 
 @pytest.fixture(scope="session")
 def fuzz_runs(tmp_path_factory):
-    for ident in fmi.MODELS.values():
-        for archive in (fmi.archive(ident, 2), fmi.archive(ident, 3)):
-            if not archive.is_file():
-                pytest.fail(f"{archive} missing: build it with `cargo run --release --bin package` in the checkout", pytrace=False)
+    for archive in fmi.missing_archives():
+        pytest.fail(f"{archive} missing: build it with `cargo run --release --bin package` in the checkout", pytrace=False)
     root = fmi.extract_all(tmp_path_factory.mktemp("fuzz_fmus"))
     per_shard = max(1, SEQUENCES // len(SHARDS))
     per_shard3 = max(1, SEQUENCES3 // len(SHARDS3))

@@ -28,10 +28,8 @@ ISOLATED_TIMEOUT = 60  # generous: a hang still fails, a slow CI machine does no
 
 @pytest.fixture(scope="session")
 def fmu_root(tmp_path_factory):
-    for ident in fmi.MODELS.values():
-        for archive in (fmi.archive(ident, 2), fmi.archive(ident, 3)):
-            if not archive.is_file():
-                pytest.fail(f"{archive} missing: build it with `cargo run --release --bin package` in the checkout", pytrace=False)
+    for archive in fmi.missing_archives():
+        pytest.fail(f"{archive} missing: build it with `cargo run --release --bin package` in the checkout", pytrace=False)
     return fmi.extract_all(tmp_path_factory.mktemp("hostile_fmus"))
 
 

@@ -257,23 +257,26 @@ class Instance:
             self.op("free")
         self.freed = True
 
-    def get_float(self, vrs, n_values=None):
-        out = doubles([0.0] * len(vrs))
-        s = self.array_call("get_float", uints(vrs), len(vrs), out, len(vrs) if n_values is None else n_values)
+    def _get(self, name, array, vrs, n_values):
+        out = array([0] * len(vrs))
+        s = self.array_call(name, uints(vrs), len(vrs), out, len(vrs) if n_values is None else n_values)
         return s, list(out)[:len(vrs)]
+
+    def _set(self, name, array, vrs, values, n_values):
+        return self.array_call(name, uints(vrs), len(vrs), array(values), len(values) if n_values is None else n_values)
+
+    def get_float(self, vrs, n_values=None):
+        """(status, values) of the Real/Float64 variables `vrs` (n_values: FMI 3.0's nValues)."""
+        return self._get("get_float", doubles, vrs, n_values)
 
     def set_float(self, vrs, values, n_values=None):
-        return self.array_call("set_float", uints(vrs), len(vrs), doubles(values),
-                               len(values) if n_values is None else n_values)
+        return self._set("set_float", doubles, vrs, values, n_values)
 
     def get_int(self, vrs, n_values=None):
-        out = ints([0] * len(vrs))
-        s = self.array_call("get_int", uints(vrs), len(vrs), out, len(vrs) if n_values is None else n_values)
-        return s, list(out)[:len(vrs)]
+        return self._get("get_int", ints, vrs, n_values)
 
     def set_int(self, vrs, values, n_values=None):
-        return self.array_call("set_int", uints(vrs), len(vrs), ints(values),
-                               len(values) if n_values is None else n_values)
+        return self._set("set_int", ints, vrs, values, n_values)
 
     def read_back(self, v):
         """(status, value) of the variable `v`."""
@@ -348,6 +351,11 @@ class Instance:
     def track_time(self):
         """(status, the time the instance has reached)."""
         raise NotImplementedError
+
+
+def missing_archives():
+    """The FMU archives of dist/ that are not there (both models, both versions)."""
+    return [a for ident in MODELS.values() for a in (archive(ident, 2), archive(ident, 3)) if not a.is_file()]
 
 
 def new(fmu, **kw):

@@ -90,7 +90,7 @@ def matrix_functions(fmu):
 
 
 def state_matrix(state):
-    from .probes import usable, state_time
+    from .probes import reach, usable, state_time
 
     def run(ctx):
         fmu = ctx.fmu
@@ -98,10 +98,8 @@ def state_matrix(state):
         st = T.fmi_state(state)
         n_legal = n_illegal = 0
         for fn in matrix_functions(fmu):
-            inst, problem = fmi.drive_to(fmu, state)
-            if problem:
-                ctx.check(False, f"cannot reach {state}: {problem}")
-                inst.free()
+            inst = reach(ctx, fmu, state)
+            if inst is None:
                 return
             t = state_time(fmu, st)
             inst.clear_log()

@@ -124,6 +124,29 @@ def state_time(fmu, state):
     return fmu.step if state in (T.STEPPING, T.TERMINATED, T.ERROR) else 0.0
 
 
+def stepping_instance(fmu, **kw):
+    """A fresh instance after one step (StepComplete, Step Mode) at t = h."""
+    return fmi.drive_to(fmu, fmi.stepping(fmu), **kw)[0]
+
+
+def cannot_get_set_state(ctx):
+    """Whether the FMU says canGetAndSetFMUstate = false (the probe is then skipped)."""
+    if not ctx.fmu.can_get_set_state:
+        ctx.skipped = "canGetAndSetFMUstate = false"
+        return True
+    return False
+
+
+def reach(ctx, fmu, state):
+    """A fresh instance in `state`, or None (a failed check) if drive_to cannot reach it."""
+    inst, problem = fmi.drive_to(fmu, state)
+    if problem:
+        ctx.check(False, f"cannot reach {state}: {problem}")
+        inst.free()
+        return None
+    return inst
+
+
 def read_back(inst, v):
     return inst.read_back(v)
 
@@ -173,16 +196,37 @@ def version_and_platform(ctx):
 
 # ------------------------------------------------------------------ non-finite and huge values
 def bad_param_probe(where):
+    def set_in(fmu, set_value):
+        """A fresh instance and the status of set_value(instance), called in `where`."""
+        inst = fmi.new(fmu)
+        if where == "init":
+            inst.enter()
+        inst.clear_log()
+        return inst, set_value(inst)
+
+    def exit_init(ctx, inst, what):
+        """Into Initialization Mode if not yet there, then exit: its status (OK, or Error refused)."""
+        if where != "init":
+            inst.enter()
+        inst.clear_log()
+        s3 = inst.exit()
+        ctx.status(inst, s3, {OK, ERROR}, what + ": exit")
+        if s3 == ERROR:
+            ctx.refused(inst, s3, what + ": exit")
+        return s3
+
+    def outputs_not_nan(ctx, inst, what):
+        s6, vals = inst.get_float(inst.fmu.float_outputs)
+        if s6 == OK:
+            ctx.check(not any(math.isnan(x) for x in vals), f"{what}: OK outputs with NaN {vals}")
+        return s6
+
     def run(ctx):
         fmu = ctx.fmu
         for v in fmu.float_params:  # fixed and tunable: before the end of initialisation alike
             for value in (NAN, INF, -INF):
-                inst = fmi.new(fmu)
-                if where == "init":
-                    inst.enter()
-                inst.clear_log()
                 what = f"set {v.name} = {value} in {where}"
-                s = inst.set_float([v.valueReference], [value])
+                inst, s = set_in(fmu, lambda i: i.set_float([v.valueReference], [value]))
                 ctx.refused(inst, s, what)
                 if where != "init":
                     inst.enter()
@@ -192,19 +236,10 @@ def bad_param_probe(where):
                 ctx.check(s3 == OK and inst.step(0.0, fmu.step) == OK, f"{what}: then exit/step failed [{inst.dump(2)}]")
                 inst.free()
             for value in (1e308, -1e308):
-                inst = fmi.new(fmu)
-                if where == "init":
-                    inst.enter()
                 what = f"set {v.name} = {value} in {where}"
-                s = inst.set_float([v.valueReference], [value])
+                inst, s = set_in(fmu, lambda i: i.set_float([v.valueReference], [value]))
                 ctx.status(inst, s, {OK, ERROR}, what)
-                if where != "init":
-                    inst.enter()
-                inst.clear_log()
-                s3 = inst.exit()
-                ctx.status(inst, s3, {OK, ERROR}, what + ": exit")
-                if s3 == ERROR:
-                    ctx.refused(inst, s3, what + ": exit")
+                if exit_init(ctx, inst, what) == ERROR:
                     # the instance stays in initialization mode: a valid value then exit works
                     if fmu.start(v) is not None:
                         s4 = inst.set_float([v.valueReference], [fmu.start(v)])
@@ -219,32 +254,16 @@ def bad_param_probe(where):
                             break
                         ctx.status(inst, s5, {OK, WARNING}, what + ": doStep")
                         t += h
-                        s6, vals = inst.get_float(fmu.float_outputs)
-                        ctx.status(inst, s6, {OK, ERROR}, what + ": getReal outputs")
-                        if s6 == OK:
-                            ctx.check(not any(math.isnan(x) for x in vals), f"{what}: OK outputs with NaN {vals}")
+                        ctx.status(inst, outputs_not_nan(ctx, inst, what), {OK, ERROR}, what + ": get outputs")
                 inst.free()
         for v in fmu.int_params:
             for value in (2**31 - 1, -2**31, -1, 1000000):
-                inst = fmi.new(fmu)
                 what = f"set {v.name} = {value} in {where}"
-                if where == "init":
-                    inst.enter()
-                s = inst.set_int([v.valueReference], [value])
+                inst, s = set_in(fmu, lambda i: i.set_int([v.valueReference], [value]))
                 ctx.status(inst, s, {OK, ERROR}, what)
-                if where != "init":
-                    inst.enter()
-                inst.clear_log()
-                s3 = inst.exit()
-                ctx.status(inst, s3, {OK, ERROR}, what + ": exit")
-                if s3 == ERROR:
-                    ctx.refused(inst, s3, what + ": exit")
-                else:
-                    s5 = inst.step(0.0, fmu.step)
-                    ctx.status(inst, s5, {OK, WARNING, ERROR}, what + ": doStep")
-                    s6, vals = inst.get_float(fmu.float_outputs)
-                    if s6 == OK:
-                        ctx.check(not any(math.isnan(x) for x in vals), f"{what}: OK outputs with NaN {vals}")
+                if exit_init(ctx, inst, what) == OK:
+                    ctx.status(inst, inst.step(0.0, fmu.step), {OK, WARNING, ERROR}, what + ": doStep")
+                    outputs_not_nan(ctx, inst, what)
                 inst.free()
     return run
 
@@ -281,7 +300,7 @@ def huge_inputs(ctx):
     for vr in fmu.float_inputs:
         v = fmu.by_vr[vr]
         for value in (1e308, -1e308, 1e300, 1e30, -1e30):
-            inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+            inst = stepping_instance(fmu)
             what = f"input {v.name} = {value}"
             t = fmu.step
             ctx.status(inst, inst.set_float([vr], [value]), OK, what + ": set (finite)")
@@ -346,7 +365,7 @@ def setup_bad(ctx):
 def do_step_bad(ctx):
     fmu = ctx.fmu
     h = fmu.step
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+    inst = stepping_instance(fmu)
     t = h
     cases = [("h<0", t, -h), ("h=0", t, 0.0), ("h=-0.0", t, -0.0), ("h=nan", t, NAN), ("h=inf", t, INF),
              ("h=-inf", t, -INF), ("t ahead", t + 1.0, h), ("t behind", t - h, h), ("t far behind", -1e9, h),
@@ -495,7 +514,7 @@ def run_ctrl(fmu, schedule, inputs=(0.01, 0.0)):
 @probe("value_references", group="vrs")
 def value_references(ctx):
     fmu = ctx.fmu
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+    inst = stepping_instance(fmu)
     n = fmu.first_unknown_vr
     out0, in0 = fmu.float_outputs[0], fmu.float_inputs[0]
     ip = fmu.int_params[0].valueReference
@@ -566,7 +585,7 @@ def value_references(ctx):
 @probe("huge_nvr", isolated=True)
 def huge_nvr(ctx):
     fmu = ctx.fmu
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+    inst = stepping_instance(fmu)
     for op in ("get_float", "get_int", "set_float", "set_int", "get_bool", "set_bool", "get_string", "set_string"):
         for nvr in (2**64 - 1, 2**63, 2**32):
             inst.clear_log()
@@ -608,7 +627,7 @@ def fixed_and_outputs(ctx):
 @probe("terminate_paths", group="life")
 def terminate_paths(ctx):
     fmu = ctx.fmu
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+    inst = stepping_instance(fmu)
     ctx.check(inst.terminated_flag() == (OK, 0), f"terminate flag before terminate: {inst.terminated_flag()}")
     ctx.status(inst, inst.terminate(), OK, "terminate")
     inst.clear_log()
@@ -870,9 +889,8 @@ def null_component(ctx):
 @probe("status_functions", group="status")
 def status_functions(ctx):
     fmu = ctx.fmu
-    h = fmu.step
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
-    t = h
+    t = h = fmu.step
+    inst = stepping_instance(fmu)
     for k in range(5):
         inst.step(t, h)
         t += h
@@ -976,7 +994,7 @@ def fmu_state(ctx):
     fmu = ctx.fmu
     ctx.info["canGetAndSetFMUstate"] = fmu.can_get_set_state
     ctx.info["canSerializeFMUstate"] = fmu.can_serialize
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+    inst = stepping_instance(fmu)
     h = fmu.step
     if not fmu.can_get_set_state:
         holder = c_void_p()
@@ -1004,6 +1022,14 @@ def fmu_state(ctx):
 def outputs_bits(inst):
     s, v = inst.get_float(inst.fmu.float_outputs)
     return s, tuple(struct.pack("<d", x) for x in v)
+
+
+def step_bits(inst, t, h, restore=None):
+    """The outputs (bitwise) after one step from t, taken after setting the FMU state `restore`."""
+    if restore is not None:
+        inst.set_fmu_state(restore)
+    inst.step(t, h)
+    return outputs_bits(inst)[1]
 
 
 def fmu_state_roundtrip(ctx, inst):
@@ -1043,11 +1069,8 @@ def fmu_state_roundtrip(ctx, inst):
                 inst.step(t2, h)
                 ctx.status(inst, inst.set_fmu_state(st2), OK, "set deserialized state")
                 ctx.check(inst.track_time()[1] == t2, "time after deserialized set")
-                inst.step(t2, h)
-                b1 = outputs_bits(inst)[1]
-                inst.set_fmu_state(st)
-                inst.step(t2, h)
-                ctx.check(outputs_bits(inst)[1] == b1, "deserialized state does not round-trip")
+                b1 = step_bits(inst, t2, h)
+                ctx.check(step_bits(inst, t2, h, restore=st) == b1, "deserialized state does not round-trip")
                 inst.free_fmu_state(st2)
             # hostile blobs: truncated, corrupted, foreign, empty, garbage
             other = fmi.load(ctx.root, fmi.other_model(fmu.key))
@@ -1099,11 +1122,8 @@ def fmu_state_roundtrip(ctx, inst):
     # states of several instances do not mix up
     a, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
     s, sa = a.get_fmu_state()
-    a.step(h, h)
-    b1 = outputs_bits(a)[1]
-    a.set_fmu_state(sa)
-    a.step(h, h)
-    ctx.check(outputs_bits(a)[1] == b1, "second instance: restore and re-step differs")
+    b1 = step_bits(a, h, h)
+    ctx.check(step_bits(a, h, h, restore=sa) == b1, "second instance: restore and re-step differs")
     a.free_fmu_state(sa)
     a.free()
 
@@ -1220,7 +1240,7 @@ def fmu_state_crafted(ctx):
     if not (fmu.can_get_set_state and fmu.can_serialize):
         ctx.skipped = "canSerializeFMUstate = false"
         return
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+    inst = stepping_instance(fmu)
     h = fmu.step
     s, st = inst.get_fmu_state()
     s, blob = inst.serialize(st)
@@ -1249,14 +1269,15 @@ def fmu_state_crafted(ctx):
 
 @probe("fmu_state_across_fmi_states", isolated=True)
 def fmu_state_across(ctx):
-    fmu = ctx.fmu
-    if not fmu.can_get_set_state:
-        ctx.skipped = "canGetAndSetFMUstate = false"
+    """A snapshot of the stepping state restores into Error, Terminated and the stepping state; a
+    snapshot of any state applied to another instance gives valid statuses; another FMU's state
+    pointer is refused."""
+    if cannot_get_set_state(ctx):
         return
-    h = fmu.step
+    fmu, h = ctx.fmu, ctx.fmu.step
     # recover from the Error state by restoring a snapshot taken before the failing step
     for target in ("Error", "Terminated", fmi.stepping(fmu)):
-        inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+        inst = stepping_instance(fmu)
         inst.set_float(fmu.float_inputs, demo_inputs(fmu))
         s, st = inst.get_fmu_state()
         inst.step(h, h)
@@ -1294,7 +1315,7 @@ def fmu_state_across(ctx):
     if other.can_get_set_state:
         oi, _ = fmi.drive_to(other, fmi.stepping(other))
         _, ost = oi.get_fmu_state()
-        inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+        inst = stepping_instance(fmu)
         for fn, args in (("set_state", (ost,)), ("state_size", (ost, byref(c_size_t()))),
                          ("free_state", (byref(ost),))):
             inst.clear_log()
@@ -1313,8 +1334,7 @@ def fmu_state_across(ctx):
 def fmu_state_extreme_integers(ctx):
     """A state holding an Integer value that fmi2SetInteger accepted must be restorable."""
     fmu = ctx.fmu
-    if not fmu.can_get_set_state:
-        ctx.skipped = "canGetAndSetFMUstate = false"
+    if cannot_get_set_state(ctx):
         return
     for p in fmu.int_params:
         for value in (-2**31, 2**31 - 1):
@@ -1379,7 +1399,7 @@ def invalid_tunings(fmu, v):
 def twin_rows(fmu, n=3):
     """Outputs after n steps from StepComplete at t = h with demo inputs: what an instance that was
     never tuned gives (bitwise)."""
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+    inst = stepping_instance(fmu)
     rows = steps_from(inst, fmu.step, n)
     inst.free()
     return rows
@@ -1412,10 +1432,8 @@ def tunable_every_state(ctx):
         for v in fmu.tunable_float_params:
             vr, start = v.valueReference, fmu.start(v)
             # a valid value
-            inst, problem = fmi.drive_to(fmu, state)
-            if problem:
-                ctx.check(False, f"cannot reach {state}: {problem}")
-                inst.free()
+            inst = reach(ctx, fmu, state)
+            if inst is None:
                 return
             t = state_time(fmu, st)
             value = fmu.tuned(v, 1.25)
@@ -1498,7 +1516,7 @@ def tunable_between_steps(ctx):
     vrs = [v.valueReference for v in params]
     starts = [fmu.start(v) for v in params]
     for factor in (0.5, 0.9, 1.1, 2.0):
-        inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+        inst = stepping_instance(fmu)
         values = [fmu.tuned(v, factor) for v in params]
         inst.clear_log()
         ctx.status(inst, inst.set_float(vrs, values), OK, f"all tunables x {factor}")
@@ -1516,7 +1534,7 @@ def tunable_between_steps(ctx):
     if not fmu.can_get_set_state:
         return
     # FMU state: a snapshot before tuning restores the start values, one after tuning the tuned ones
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+    inst = stepping_instance(fmu)
     inst.set_float(fmu.float_inputs, demo_inputs(fmu))
     s, before = inst.get_fmu_state()
     values = [fmu.tuned(v, 1.5) for v in params]
@@ -1755,7 +1773,7 @@ def null_pointers(ctx):
     ]
     refused_keeps_trajectory(ctx, cases)
     # with holders: size NULL, bytes NULL, freeFMUState(&NULL) is a no-op
-    inst, _ = fmi.drive_to(fmu, fmi.stepping(fmu))
+    inst = stepping_instance(fmu)
     s, holder = inst.get_fmu_state()
     inst.clear_log()
     ctx.refused(inst, inst.op("state_size", holder, None), "serializedFMUStateSize(size NULL)")
