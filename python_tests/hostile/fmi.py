@@ -236,8 +236,7 @@ class Instance:
         return self.call(self.fmu.fn(name), *args)
 
     def exit(self):
-        s = self.op("exit")
-        return s
+        return self.op("exit")
 
     def init(self, start=0.0, stop=None):
         """Into the stepping state (StepComplete, Step Mode): the statuses of every call made."""

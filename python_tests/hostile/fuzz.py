@@ -149,7 +149,7 @@ class Fuzzer(FmuStateMoves):
             self.refused_instantiations += 1
             return
         emu = self.fact("event_mode") and rng.random() < 0.4
-        name = rng.choice([b"fuzz", b"x%s%n%d", "\u00e9t\u00e9".encode()])
+        name = rng.choice([b"fuzz", b"x%s%n%d", b"", "\u00e9t\u00e9".encode()])
         inst = fmi.new(fmu, name=name, logging_on=rng.random() < 0.5, event_mode_used=emu,
                        logger="null" if rng.random() < 0.1 else "proxy", **fmu.fuzz_instantiation(rng))
         self.calls += 1
