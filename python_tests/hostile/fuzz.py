@@ -104,7 +104,7 @@ def computation_delay_1(fmu, vrs, vals, before):
 def first_command_refused(inst, m, fn):
     """A refused exitInitializationMode of a model whose only taint is absurd inputs with
     computation_delay = 1 must be that refusal (a non-finite first command), saying so."""
-    if m.taint_params or getattr(inst, "logger", "proxy") != "proxy":
+    if m.taint_params or inst.logger != "proxy" or not getattr(inst, "errors_logged", True):
         return
     if not any("with computation_delay = 1 the first command" in e for e in inst.errors()[-1:]):
         raise Violation(f"{fn} refused (computation_delay = 1, absurd inputs) without naming the first command: "
@@ -257,7 +257,12 @@ class Fuzzer(FmuStateMoves):
         fn = self.fmu.fn("debug_logging")
         s = inst.call(fn, on, n, arr)
         self.record(fn, s, log, f"{fn}(on={on}, n={n}, valid={valid})")
-        self.expect(fn, m, s, valid)
+        if self.expect(fn, m, s, valid):
+            # switched off with no categories, errors are not logged either (until switched on)
+            if n == 0:
+                inst.errors_logged = on
+            elif on and b"logStatusError" in list(arr):
+                inst.errors_logged = True
 
     def _experiment(self, rng):
         start = rng.choice([0.0, 0.0, 0.5, -1.0, 1e6, NAN, INF])
