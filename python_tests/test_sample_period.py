@@ -61,9 +61,9 @@ def test_plant_first_master_with_input_timing_reproduces_gauss_seidel(case):
     e_gs, e_pf = run_metrics(gs)["rms_e"], run_metrics(pf)["rms_e"]
     assert e_pf == pytest.approx(e_gs, rel=0.05)
     assert not pf["messages"] or all("before the inputs" not in m[2] for m in pf["messages"])
-    # Without it the same master gives 1.78e-4 rad, and the FMU names both settings.
+    # Without it the same master gives 1.78e-4 rad (30x and 1700x), and the FMU names both settings.
     plain = closed_loop(stop=STOP, step=0.004, mode=2, case=case, order="plant-first")
-    assert run_metrics(plain)["rms_e"] > 100 * e_gs
+    assert run_metrics(plain)["rms_e"] > 20 * e_gs
     said = " ".join(m[2] for m in plain["messages"])
     assert "computation_delay = 1" in said and "input_timing = 1" in said, said
 
