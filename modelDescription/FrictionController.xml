@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{125d0608-bc7d-8eb9-e053-34af27052766}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{f8928cb3-40dd-fe00-e840-f0f054cfabf2}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -240,7 +240,7 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 49 -->
-    <ScalarVariable name="velocity_source" valueReference="48" causality="parameter" variability="fixed" initial="exact" description="Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the mode&apos;s friction estimate, corrected by the q input. With 1 and 2 the qdot input is ignored">
+    <ScalarVariable name="velocity_source" valueReference="48" causality="parameter" variability="fixed" initial="exact" description="Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the LuGre friction estimate T_z_hat (modes 1, 2, 5; clamped to +-2*T_s), corrected by the q input. With 1 and 2 the qdot input is ignored">
       <Integer min="0" max="2" start="0"/>
     </ScalarVariable>
     <!-- index 50 -->

@@ -184,7 +184,7 @@ def test_recovery_time_against_a_settled_reference():
 
 # ---- python -m cosim study ----------------------------------------------------------------
 
-SETTINGS = [(m, d) for m in ("gauss-seidel", "jacobi") for d in (0, 1)]
+SETTINGS = [(m, d) for m in ("gauss-seidel", "jacobi", "plant-first") for d in (0, 1)]
 ROWS = [(m, d, c, mode) for m, d in SETTINGS for c in (1, 2) for mode in ("SMC", "SOB", "SOB+RFNR")]
 
 
@@ -204,15 +204,16 @@ def summary_rows(path):
 def table_rows(stdout):
     """The summary's body rows as lists of cells."""
     return [[c.strip() for c in line.strip("|").split("|")] for line in stdout.splitlines()
-            if line.startswith("| gauss-seidel ") or line.startswith("| jacobi ")]
+            if line.startswith(("| gauss-seidel ", "| jacobi ", "| plant-first "))]
 
 
 def test_study_prints_progress_and_the_table(short_study):
     _, p = short_study
     progress = [line for line in p.stderr.splitlines() if line.startswith("[")]
-    assert [line.split("]")[0] + "]" for line in progress] == [f"[{i}/24]" for i in range(1, 25)]
+    assert [line.split("]")[0] + "]" for line in progress] == [f"[{i}/36]" for i in range(1, 37)]
     assert "gauss-seidel delay 0 case 1 SOB+RFNR" in " ".join(progress[2].split())
     assert "FMU warning" in progress[12] and "FMU warning" not in progress[18]  # jacobi: delay 0, 1
+    assert not any("FMU warning" in line for line in progress[24:])  # plant-first with input_timing 1
     assert "friction step skipped" in p.stderr  # a 2 s run cannot hold the step at 20 s
     rows = table_rows(p.stdout)
     assert [tuple(r[:4]) for r in rows] == [(m, str(d), str(c), mode) for m, d, c, mode in ROWS]
@@ -257,7 +258,7 @@ def test_study_writes_summary_md_and_csv(short_study):
         assert m["rms_e"] == M.rms(tr["ctrl.q_d"] - tr["plant.q"])
 
 
-EXPECTED_FIGURES = ["fig06_case1_smc_tracking", "fig07_case1_sob_tracking", "fig08_case1_sob_z",
+EXPECTED_FIGURES = ["sample_periods_rms_e", "fig06_case1_smc_tracking", "fig07_case1_sob_tracking", "fig08_case1_sob_z",
                     "fig09_case1_sob_rfnr_tracking", "fig10_case1_sob_rfnr_z", "fig11_case1_sob_rfnr_errors",
                     "fig12_case2_sob_z", "fig13_case2_sob_rfnr_z", "fig14_case2_sob_vs_sob_rfnr_errors",
                     "fig15_case2_control_input", "compare_case1_abs_error_log", "compare_case2_abs_error_log",
@@ -279,7 +280,7 @@ def test_study_writes_valid_pngs(short_study):
     assert found == sorted(EXPECTED_FIGURES)
     for name in EXPECTED_FIGURES:
         assert_readable_png(out / "figures" / f"{name}.png")
-    assert len(list((out / "runs").glob("*/*.csv"))) == 24
+    assert len(list((out / "runs").glob("*/*.csv"))) == 36
 
 
 def test_study_restricted_to_one_master_and_delay(tmp_path):
@@ -341,6 +342,18 @@ def test_full_study_delay1_rows_are_the_same_in_both_masters(full_study):
     for c in (1, 2):
         for m in (0, 1, 2):
             assert by_key[("gauss-seidel", 1, c, m)] == by_key[("jacobi", 1, c, m)]
+
+
+def test_full_study_plant_first_rows_are_the_gauss_seidel_rows(full_study):
+    """A plant-first sequential master with input_timing = 1 gives the Gauss-Seidel loop (issue 18)."""
+    _, result = full_study
+    by_key = {(r.master, r.delay, r.case, r.mode): r.metrics for r in result["runs"]}
+    for d in (0, 1):
+        for c in (1, 2):
+            for m in (0, 1, 2):
+                got, want = by_key[("plant-first", d, c, m)]["rms_e"], by_key[("gauss-seidel", d, c, m)]["rms_e"]
+                assert got == pytest.approx(want, rel=0.05), (d, c, m)
+    assert "### Sample periods" in result["markdown"]
 
 
 def test_full_study_gauss_seidel_delay0_rows_are_todays(full_study):

@@ -148,9 +148,11 @@ fn target_and_the_rfnn_drift_under_quantisation() {
     );
     assert!(slow.rms_e(0.0) <= 1.2 * f);
     assert!(slow.max_du(1.0) < 0.5, "max du {}", slow.max_du(1.0));
-    // The default is inside the target but chatters.
+    // The default is inside the target. With the velocity observer the adaptation gains are
+    // capped at 0.9x its bandwidth (bandwidth_cap, docs/sampling.md): it no longer swings rail
+    // to rail (before: du > 1 N.m), but it is still not smooth (du > 0.05 N.m).
     assert!(default.rms_e(0.0) <= 2.0 * f);
-    assert!(default.max_du(1.0) > 1.0);
+    assert!(default.max_du(1.0) < 1.0 && default.max_du(1.0) > 0.05, "max du {}", default.max_du(1.0));
 }
 
 #[test]

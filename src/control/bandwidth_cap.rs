@@ -33,6 +33,9 @@ use crate::plant::BallScrew;
 pub const REACHING_LIMIT: f64 = 1.0;
 /// Largest `w_c*h` of the observer's Phi*s coupling kept at full weight (docs/sampling.md).
 pub const COUPLING_LIMIT: f64 = 0.8;
+/// Largest ratio of the U_hat loop's frequency `sqrt(eta/J)` to the velocity observer's
+/// bandwidth (velocity_source = 2): the adaptation must not outrun the velocity it is fed.
+pub const ADAPTATION_LIMIT: f64 = 0.9;
 
 /// `min(1, REACHING_LIMIT*J/(gain*h))`: the factor that caps `gain/J` at `REACHING_LIMIT/h`
 /// (1 for a gain of 0).
@@ -53,13 +56,33 @@ pub struct EffectiveGains {
     pub rates: LearningRates,
     /// The ratio r itself.
     pub ratio: f64,
+    /// The factor of the adaptation gains: r^2, times the velocity observer's limit.
+    pub adaptation: f64,
 }
 
 impl EffectiveGains {
     /// `enabled = false`: the gains as given (the paper's continuous-time gains used as such).
-    pub fn new(enabled: bool, nominal: &BallScrew, sample_period: f64, beta: f64, eta: f64, rates: LearningRates) -> Self {
+    /// `velocity_bandwidth`: the velocity observer's bandwidth (rad/s) when the law uses it
+    /// (velocity_source = 2); the adaptation gains are then slowed further, so that the U_hat
+    /// loop `sqrt(eta/J)` stays below `ADAPTATION_LIMIT` times it.
+    pub fn new(
+        enabled: bool,
+        nominal: &BallScrew,
+        sample_period: f64,
+        beta: f64,
+        eta: f64,
+        rates: LearningRates,
+        velocity_bandwidth: Option<f64>,
+    ) -> Self {
         let r = if enabled { bandwidth_ratio(beta, nominal.inertia, sample_period) } else { 1.0 };
-        let r2 = r * r;
+        let mut r2 = r * r;
+        if let (true, Some(w)) = (enabled, velocity_bandwidth) {
+            let adaptation = (eta * r2 / nominal.inertia).sqrt();
+            let limit = ADAPTATION_LIMIT * w;
+            if adaptation > limit {
+                r2 *= (limit / adaptation) * (limit / adaptation);
+            }
+        }
         EffectiveGains {
             beta: beta * r,
             eta: eta * r2,
@@ -70,6 +93,7 @@ impl EffectiveGains {
                 recurrent: rates.recurrent * r2,
             },
             ratio: r,
+            adaptation: r2,
         }
     }
 }
@@ -114,7 +138,7 @@ mod tests {
 
     #[test]
     fn the_papers_gains_are_unchanged_at_4_ms() {
-        let g = EffectiveGains::new(true, &BallScrew::PAPER, 0.004, 60.0, 2000.0, rates());
+        let g = EffectiveGains::new(true, &BallScrew::PAPER, 0.004, 60.0, 2000.0, rates(), None);
         assert_eq!((g.beta, g.eta, g.ratio), (60.0, 2000.0, 1.0));
         assert_eq!(dob_bandwidth(true, 0.004, 200.0), 200.0);
         let pid = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
@@ -124,15 +148,27 @@ mod tests {
     #[test]
     fn the_reaching_pole_stays_at_or_above_zero_and_the_powers_follow() {
         for h in [0.005, 0.008, 0.01, 0.05] {
-            let g = EffectiveGains::new(true, &BallScrew::PAPER, h, 60.0, 2000.0, rates());
+            let g = EffectiveGains::new(true, &BallScrew::PAPER, h, 60.0, 2000.0, rates(), None);
             let a = g.beta * h / BallScrew::PAPER.inertia;
             assert!((a - REACHING_LIMIT).abs() < 1e-12, "h {h}: a = {a}");
             let r = g.ratio;
             assert!(r < 1.0);
             assert!((g.eta - 2000.0 * r * r).abs() < 1e-9 && (g.rates.output_weight - 1e4 * r * r).abs() < 1e-6);
         }
-        let off = EffectiveGains::new(false, &BallScrew::PAPER, 0.01, 60.0, 2000.0, rates());
+        let off = EffectiveGains::new(false, &BallScrew::PAPER, 0.01, 60.0, 2000.0, rates(), Some(50.0));
         assert_eq!((off.beta, off.eta), (60.0, 2000.0));
+    }
+
+    #[test]
+    fn with_the_velocity_observer_the_adaptation_stays_below_its_bandwidth() {
+        let p = BallScrew::PAPER;
+        let g = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), Some(50.0));
+        assert_eq!(g.beta, 60.0);
+        assert!(((g.eta / p.inertia).sqrt() - ADAPTATION_LIMIT * 50.0).abs() < 1e-9, "{}", g.eta);
+        assert!((g.rates.output_weight / 1e4 - g.eta / 2000.0).abs() < 1e-12);
+        // A fast observer leaves the gains alone.
+        let fast = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), Some(500.0));
+        assert_eq!(fast.eta, 2000.0);
     }
 
     #[test]

@@ -30,7 +30,7 @@ use super::disturbance_observer::DisturbanceObserver;
 use super::friction_map::{FrictionMap, FrictionMapConfig, MapPoint};
 use super::pid::{Pid, PidGains};
 use super::laws::{
-    control_law, inertial_feedforward, saturate, Compensation, Mode, SlidingModeGains,
+    control_law, inertial_feedforward, nominal_torque_from, saturate, Compensation, Mode, SlidingModeGains,
 };
 use super::observer::{FrictionStateObserver, ObserverInputs};
 use super::reference::{ReferenceSample, ReferenceSource};
@@ -143,7 +143,16 @@ impl ControllerParams {
 
     /// beta, eta and the RFNN rates the sampled law uses ([`bandwidth_cap`]).
     pub fn effective_gains(&self) -> EffectiveGains {
-        EffectiveGains::new(self.bandwidth_cap, &self.nominal, self.sample_period, self.beta, self.eta, self.learning_rates())
+        let observed_velocity = (self.velocity_source == VelocitySource::Observer as i32).then_some(self.velocity_observer_bandwidth);
+        EffectiveGains::new(
+            self.bandwidth_cap,
+            &self.nominal,
+            self.sample_period,
+            self.beta,
+            self.eta,
+            self.learning_rates(),
+            observed_velocity,
+        )
     }
 
     /// Checks every parameter; the message names the first offending one by its interface name.
@@ -334,7 +343,11 @@ impl FrictionController {
                 bandwidth_cap::dob_bandwidth(cap, h, params.dob_bandwidth),
             ),
             pid: Pid::default(),
-            map: FrictionMap::new(params.map, &params.nominal.friction, params.sample_period),
+            map: FrictionMap::new(
+                FrictionMapConfig { rate: params.map.rate * effective.adaptation, ..params.map },
+                &params.nominal.friction,
+                params.sample_period,
+            ),
             velocity: VelocityEstimator::new(
                 VelocitySource::try_from(params.velocity_source)?,
                 &params.nominal,
@@ -443,9 +456,7 @@ impl FrictionController {
         let map_point = (self.mode == Mode::SobMap).then(|| self.map.locate(&reference));
         let t_map = map_point.map_or(0.0, |p| self.map.value(&p));
         let feedforward = inertial_feedforward(nominal, &self.gains, &reference, &error);
-        let sigma3 = nominal.friction.damping + nominal.friction.viscous;
-        // = laws::nominal_torque, with the feedforward term kept for eq. 38.
-        let u_nominal = feedforward + sigma3 * qdot + self.gains.beta * s;
+        let u_nominal = nominal_torque_from(nominal, &self.gains, feedforward, qdot, s);
         let compensation = Compensation {
             friction_state: t_z_hat,
             lumped_uncertainty: t_d_hat,

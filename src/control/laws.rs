@@ -106,8 +106,15 @@ pub fn nominal_torque(
     velocity: f64,
     sliding: f64,
 ) -> f64 {
+    nominal_torque_from(nominal, gains, inertial_feedforward(nominal, gains, reference, error), velocity, sliding)
+}
+
+/// [`nominal_torque`] from its feedforward part `J*(qddot_d + c1*edot + c2*e)` computed
+/// already (the controller keeps it for eq. 38).
+#[inline]
+pub fn nominal_torque_from(nominal: &BallScrew, gains: &SlidingModeGains, feedforward: f64, velocity: f64, sliding: f64) -> f64 {
     let sigma3 = nominal.friction.damping + nominal.friction.viscous;
-    inertial_feedforward(nominal, gains, reference, error) + sigma3 * velocity + gains.beta * sliding
+    feedforward + sigma3 * velocity + gains.beta * sliding
 }
 
 /// Friction-compensation terms a law may add to the nominal torque (N.m).

@@ -250,7 +250,7 @@ impl Rfnn {
             for k in 0..RULES {
                 let (m, sigma) = (self.centres[i][k], self.widths[i][k]);
                 self.centres[i][k] = m + sm * g.centres[i][k];
-                self.widths[i][k] = (sigma + ss * g.widths[i][k]).max(MIN_WIDTH);
+                self.widths[i][k] = at_least(sigma + ss * g.widths[i][k], MIN_WIDTH);
                 (g.centres[i][k], g.widths[i][k]) = (m, sigma);
             }
             let r = self.recurrent_weights[i];
@@ -288,6 +288,13 @@ impl Rfnn {
 }
 
 const MEMORY: &str = "RFNN recurrent memory";
+
+/// `x` raised to `floor`, NaN kept (f64::max would turn a NaN width into the floor and hide
+/// it from the finiteness check).
+#[inline]
+fn at_least(x: f64, floor: f64) -> f64 {
+    if x < floor { floor } else { x }
+}
 
 /// The name of the first of the output weights, centres, widths, recurrent weights and memory
 /// with a value that is not finite.
@@ -499,5 +506,13 @@ mod tests {
         assert_eq!(n.memory, [1.0 + before.recurrent_weights[0] * 0.0, 0.0]);
         let pass2 = n.forward(0.0, 0.0);
         assert_eq!(pass2.inputs[0], before.recurrent_weights[0] * 1.0);
+    }
+
+    #[test]
+    fn the_width_floor_keeps_a_nan_visible() {
+        assert!(super::at_least(f64::NAN, MIN_WIDTH).is_nan());
+        assert_eq!(super::at_least(f64::NEG_INFINITY, MIN_WIDTH), MIN_WIDTH);
+        assert_eq!(super::at_least(0.01, MIN_WIDTH), MIN_WIDTH);
+        assert_eq!(super::at_least(0.3, MIN_WIDTH), 0.3);
     }
 }

@@ -11,9 +11,10 @@
 //!
 //! **Observer** (`velocity_source = 2`). The nominal rigid body of eq. 19,
 //! `J*qddot = u - sigma3*qdot - d`, discretised exactly over a sample for a held u and d
-//! ([`RigidShaft`]), with d the friction estimate the law compensates (`T_z_hat + T_d_hat + U_hat`
-//! in mode 2, and so on: the controller passes the compensation of the mode in use) plus a
-//! residual `delta` that the observer estimates itself, modelled constant:
+//! ([`RigidShaft`]), with d the LuGre friction estimate `T_z_hat = Phi*z_hat` clamped to
+//! `+-2*T_s` in the modes that compensate it (1, 2, 5; 0 in the others: the controller's
+//! `velocity_model_friction` says why the fast adaptive terms are left out) plus a residual
+//! `delta` that the observer estimates itself, modelled constant:
 //!
 //! `x = (q, v, delta)`, `x_k+1 = A*x_k + b*(u_k - d_k)`, `y_k = q_k` (measured position).
 //!

@@ -116,7 +116,7 @@ crate::declare_variables! {
     T_map: Real, Output, Discrete => .unit("N.m").depends_on(&["qdot_ref", "qddot_ref"])
         .description("Mode 5: learned friction map F_dir(qdot_d) + theta*T_nom, T_nom the nominal LuGre friction along the desired motion");
     velocity_source: Integer, Parameter, Fixed => .start(0.0).min(0.0).max(2.0)
-        .description("Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the mode's friction estimate, corrected by the q input. With 1 and 2 the qdot input is ignored");
+        .description("Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the LuGre friction estimate T_z_hat (modes 1, 2, 5; clamped to +-2*T_s), corrected by the q input. With 1 and 2 the qdot input is ignored");
     velocity_observer_bandwidth: Real, Parameter, Fixed => .unit("rad/s").start(50.0)
         .description("velocity_source = 2: the observer's triple pole (> 0)");
     qdot_hat: Real, Output, Discrete => .unit("rad/s").depends_on(&["q", "qdot"])
