@@ -6,17 +6,22 @@ step equals it), run on a Dask worker that keeps its FMU pair instantiated (cosi
 By default a LocalCluster with one single-threaded worker process per core; with --scheduler
 ADDRESS an existing cluster (the FMUs travel to its workers in a worker plugin).
 
-Results go to DIR/results.parquet, one row per (draw, mode): draw, mode, status (ok / failed),
-message, rms_e, max_e, max_du, chatter, wall, then one column per drawn dimension (and per scaled
-target, e.g. plant.T_c). The file is rewritten atomically (temporary file, then rename) at most
-once a second while results come in, so it is always a complete Parquet file; a sweep stopped
-at any moment loses at most the last second of results. DIR/sweep.json records the spec, seed,
-runs and stop; running the same command again resumes: the (draw, mode) pairs already in
-results.parquet are not run again (a different spec, seed, runs or stop in the same DIR is
-refused; other --modes are fine). A run that fails (the FMU refuses a parameter, an FMU error,
-a non-finite trace) is recorded with status failed and its message; a task lost to the
-infrastructure (a worker killed too often, KilledWorker) is not recorded, so the next resume
-runs it.
+Two engines run the same loop: "native" (the default when it is built) hands each Dask task's
+runs to `frictionfmu-sim batch`, the Rust master of sim/ (cosim/sweep_native.py); "fmpy", the
+reference, runs them in the worker with fmpy (cosim/sweep_worker.py). Both give every metric of
+every run to the last bit (python_tests/test_native_sim.py).
+
+Results go to DIR/results.parquet/, a Parquet dataset of parts appended as results come in (at
+most one part a second; old parts are never rewritten), one row per (draw, mode): draw, mode,
+status (ok / failed), message, rms_e, max_e, max_du, chatter, wall, then one column per drawn
+dimension (and per scaled target, e.g. plant.T_c). `pandas.read_parquet("DIR/results.parquet")`
+reads it as one table. A sweep stopped at any moment loses at most the last second of results.
+DIR/sweep.json records the spec, seed, runs and stop; running the same command again resumes:
+the (draw, mode) pairs already stored are not run again (a different spec, seed, runs or stop
+in the same DIR is refused; other --modes or another --engine are fine). A run that fails (the
+FMU refuses a parameter, an FMU error, a non-finite trace) is recorded with status failed and
+its message; a task lost to the infrastructure (a worker killed too often, KilledWorker) is not
+recorded, so the next resume runs it.
 """
 
 from __future__ import annotations
@@ -35,10 +40,11 @@ import numpy as np
 
 from . import spec as SP
 
-RESULT_COLUMNS = ["draw", "mode", "status", "message", "rms_e", "max_e", "max_du", "chatter", "wall"]
 ALL_MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR", 3: "SMC+DOB", 4: "PID", 5: "SOB+map"}
 DEFAULT_MODES = (0, 1, 2)
-FLUSH_SECONDS = 1.0
+ENGINES = ("native", "fmpy")
+# Runs per Dask task: a native run takes ~3 ms, so its tasks carry more of them.
+DEFAULT_BATCH = {"native": 25, "fmpy": 4}
 
 
 class SweepError(RuntimeError):
@@ -47,59 +53,7 @@ class SweepError(RuntimeError):
 
 # ---------------------------------------------------------------------------------- results
 
-class ResultStore:
-    """DIR/results.parquet: the rows so far, keyed by (draw, mode), rewritten atomically."""
-
-    def __init__(self, directory: Path, param_columns: list[str], integer_columns: set):
-        import pyarrow as pa
-        self.path = Path(directory) / "results.parquet"
-        self.param_columns = list(param_columns)
-        fields = [("draw", pa.int64()), ("mode", pa.int64()), ("status", pa.string()), ("message", pa.string())]
-        fields += [(c, pa.float64()) for c in RESULT_COLUMNS[4:]]
-        fields += [(c, pa.int64() if c in integer_columns else pa.float64()) for c in self.param_columns]
-        self.schema = pa.schema(fields)
-        self.rows: dict = {}
-        self.dirty = False
-        self.last_flush = time.monotonic()
-        if self.path.exists():
-            import pyarrow.parquet as pq
-            table = pq.read_table(self.path)
-            if table.schema.names != self.schema.names:
-                raise SweepError(f"{self.path} has columns {table.schema.names}, this sweep writes "
-                                 f"{self.schema.names}: use another --out")
-            for row in table.to_pylist():
-                self.rows.setdefault((row["draw"], row["mode"]), row)
-
-    def add(self, row: dict) -> bool:
-        """Adds a row unless its (draw, mode) is already there; True if added."""
-        key = (row["draw"], row["mode"])
-        if key in self.rows:
-            return False
-        self.rows[key] = {c: row.get(c) for c in self.schema.names}
-        self.dirty = True
-        return True
-
-    def flush(self, force: bool = False) -> None:
-        if not self.dirty or (not force and time.monotonic() - self.last_flush < FLUSH_SECONDS):
-            return
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-        rows = [self.rows[k] for k in sorted(self.rows)]
-        table = pa.Table.from_pylist(rows, schema=self.schema)
-        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        pq.write_table(table, tmp)
-        os.replace(tmp, self.path)
-        self.dirty = False
-        self.last_flush = time.monotonic()
-
-
-def read_results(directory) -> dict:
-    """results.parquet of a sweep as {column: numpy array} (strings as object arrays)."""
-    import pyarrow.parquet as pq
-    table = pq.read_table(Path(directory) / "results.parquet")
-    kinds = {"string": object, "int64": np.int64}
-    return {name: np.asarray(table.column(name).to_pylist(), dtype=kinds.get(str(table.schema.field(name).type), float))
-            for name in table.schema.names}
+from .sweep_store import RESULT_COLUMNS, ResultStore, StoreError, read_results, rows_in  # noqa: E402,F401
 
 
 def success_mask(results: dict, success: dict):
@@ -196,15 +150,31 @@ def _client(workers: int | None, scheduler: str | None):
     return Client(cluster), cluster
 
 
+def default_engine() -> str:
+    """"native" when frictionfmu-sim is built, else "fmpy"."""
+    from .sweep_native import binary
+    return "native" if binary() is not None else "fmpy"
+
+
 def sweep(runs: int, out, modes=DEFAULT_MODES, spec=None, seed: int = 0, stop: float = 20.0,
-          workers: int | None = None, scheduler: str | None = None, batch: int = 4, figures: bool = True,
-          plant_fmu=None, controller_fmu=None, progress=sys.stderr, log=sys.stderr) -> dict:
+          workers: int | None = None, scheduler: str | None = None, batch: int | None = None,
+          figures: bool = True, plant_fmu=None, controller_fmu=None, progress=sys.stderr, log=sys.stderr,
+          engine: str | None = None) -> dict:
     """Runs (or resumes) a sweep; returns {"results": path, "done", "total", "failed", "lost", "new",
     "wall" (s, cluster start included), "cluster_start" (s: client, cluster and the FMU plugin),
     "rate" (new runs per second after the cluster start), "summary": markdown, "figures": [paths],
-    "interrupted": bool}."""
+    "interrupted": bool, "engine", "store_bytes" (bytes of the parts written)}."""
     from .loop import CONTROLLER_FMU, PLANT_FMU
+    from .sweep_native import binary, run_batch_native
     from .sweep_worker import ShipFMUs, run_batch, sha256
+    engine = engine or default_engine()
+    if engine not in ENGINES:
+        raise SweepError(f"--engine: use native or fmpy, not {engine!r}")
+    sim = binary() if engine == "native" else None
+    if engine == "native" and sim is None:
+        raise SweepError("--engine native: frictionfmu-sim is not built (cargo build --release --bin "
+                         "frictionfmu-sim, or set FRICTIONFMU_SIM)")
+    batch = batch or DEFAULT_BATCH[engine]
     plant_fmu = Path(plant_fmu or PLANT_FMU)
     controller_fmu = Path(controller_fmu or CONTROLLER_FMU)
     raw = SP.default_spec() if spec is None else spec
@@ -219,17 +189,28 @@ def sweep(runs: int, out, modes=DEFAULT_MODES, spec=None, seed: int = 0, stop: f
     meta = _meta(raw, seed, runs, stop, digests)
     _check_meta(out, meta)
     draws = SP.draws(checked, runs, seed, stop)
-    store = ResultStore(out, checked.columns(), checked.integer_columns())
+    try:
+        store = ResultStore(out, checked.columns(), checked.integer_columns())
+    except StoreError as exc:
+        raise SweepError(str(exc)) from None
     todo = [(d, m) for d in draws for m in modes if (d.index, m) not in store.rows]
     total = runs * len(modes)
     done_before = sum(1 for d in range(runs) for m in modes if (d, m) in store.rows)
     if done_before:
         print(f"resuming {out}: {done_before} of {total} runs already in results.parquet", file=log)
+    print(f"engine: {engine}" + (f" ({sim})" if sim else ""), file=log)
     token = hashlib.sha256(json.dumps(meta, sort_keys=True).encode()).hexdigest()[:12]
     batches = [todo[i:i + batch] for i in range(0, len(todo), max(1, batch))]
     t0 = time.perf_counter()
     lost, new, interrupted, started = [], 0, False, None
     fmus = {"plant": (str(plant_fmu), digests["plant"]), "ctrl": (str(controller_fmu), digests["ctrl"])}
+    shipped = {digests["plant"]: (plant_fmu.name, plant_fmu.read_bytes()),
+               digests["ctrl"]: (controller_fmu.name, controller_fmu.read_bytes())}
+    task = run_batch
+    if sim is not None:
+        fmus["sim"] = (str(sim), sha256(sim))
+        shipped[fmus["sim"][1]] = (sim.name, sim.read_bytes())
+        task = run_batch_native
     du_chatter = checked.success["du_chatter"]
 
     def job(d, m):
@@ -241,8 +222,7 @@ def sweep(runs: int, out, modes=DEFAULT_MODES, spec=None, seed: int = 0, stop: f
         client, cluster = _client(workers, scheduler)
         bar = Progress(total, done_before, progress)
         try:
-            plugin = ShipFMUs({digests["plant"]: (plant_fmu.name, plant_fmu.read_bytes()),
-                               digests["ctrl"]: (controller_fmu.name, controller_fmu.read_bytes())})
+            plugin = ShipFMUs(shipped)
             client.register_plugin(plugin, name=plugin.name)
             started = time.perf_counter()
             window = lambda: 4 * max(1, sum(client.nthreads().values())) + 2  # noqa: E731
@@ -257,8 +237,8 @@ def sweep(runs: int, out, modes=DEFAULT_MODES, spec=None, seed: int = 0, stop: f
                     if nxt is None:
                         return
                     i, b = nxt
-                    f = client.submit(run_batch, fmus, [job(d, m) for d, m in b], stop, du_chatter,
-                                      key=f"cosim-sweep-{token}-{i}", retries=0)
+                    f = client.submit(task, fmus, [job(d, m) for d, m in b], stop, du_chatter,
+                                      key=f"cosim-sweep-{token}-{engine}-{i}", retries=0)
                     by_future[f.key] = (f, b)
                     ac.add(f)
 
@@ -300,6 +280,7 @@ def sweep(runs: int, out, modes=DEFAULT_MODES, spec=None, seed: int = 0, stop: f
     store.flush(force=True)
     wall = time.perf_counter() - t0
     result = {"results": store.path, "new": new, "lost": lost, "wall": wall, "interrupted": interrupted,
+              "engine": engine, "store_bytes": store.bytes_written,
               "cluster_start": (started - t0) if started else 0.0,
               "rate": new / (time.perf_counter() - started) if started and new else 0.0,
               "done": sum(1 for d in range(runs) for m in modes if (d, m) in store.rows), "total": total}
@@ -378,7 +359,9 @@ def add_parser(sub) -> None:
     w.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
     w.add_argument("--stop", type=float, default=20.0, help="run length [s] (default 20, one reference period)")
     w.add_argument("--out", type=Path, default=Path("results/sweep"), help="output directory (default results/sweep)")
-    w.add_argument("--batch", type=_count, default=4, help="runs per Dask task (default 4)")
+    w.add_argument("--batch", type=_count, default=None, help="runs per Dask task (default 25 native, 4 fmpy)")
+    w.add_argument("--engine", choices=ENGINES, default=None, help="native: the Rust master frictionfmu-sim "
+                   "(the default when built); fmpy: the Python reference")
     w.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
 
 
@@ -397,7 +380,7 @@ def cmd(args, parser) -> int:
         try:
             result = sweep(args.runs, args.out, modes=args.modes, spec=raw, seed=args.seed, stop=args.stop,
                            workers=args.workers, scheduler=args.scheduler, batch=args.batch,
-                           figures=not args.no_figures)
+                           figures=not args.no_figures, engine=args.engine)
         finally:
             signal.signal(signal.SIGTERM, previous)
     except (SP.SpecError, SweepError) as exc:

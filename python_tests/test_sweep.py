@@ -1,7 +1,8 @@
-"""`python -m cosim sweep` (issue 12, parts 1 and 3): the spec and its draws, the worker's reused
-FMU pair against a fresh closed loop, failed runs recorded, the command on a LocalCluster, and the
-faults on a real `dask scheduler` + `dask worker` processes on the loopback address: a worker
-killed mid-sweep, a sweep killed and resumed. Few, short runs: about a minute in all."""
+"""`python -m cosim sweep` (issue 12, parts 1 and 3; issue 20): the spec and its draws, the worker's
+reused FMU pair against a fresh closed loop, failed runs recorded, the command on a LocalCluster,
+and the faults on a real `dask scheduler` + `dask worker` processes on the loopback address: a
+worker killed mid-sweep, a sweep killed and resumed, each with both engines (native:
+frictionfmu-sim, fmpy); the append-only results store. Few, short runs: a few minutes in all."""
 
 import json
 import os
@@ -22,11 +23,16 @@ from cosim import spec as SP  # noqa: E402
 from cosim import sweep as SW  # noqa: E402
 from cosim.loop import CONTROLLER_FMU, PLANT_FMU, ROOT, closed_loop  # noqa: E402
 from cosim.metrics import tracking_error  # noqa: E402
+from cosim.sweep_native import binary as native_binary  # noqa: E402
+from cosim.sweep_store import ResultStore, parts, rows_in  # noqa: E402
 from cosim.sweep_worker import Pair, run_batch, sha256  # noqa: E402
 
 LOOPBACK = "127.0.0.1"
 DASK = Path(sys.executable).with_name("dask")
 FMUS = {"plant": (str(PLANT_FMU), None), "ctrl": (str(CONTROLLER_FMU), None)}
+
+
+ENGINES = ["native", "fmpy"]
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -36,6 +42,9 @@ def fmus_built():
             pytest.fail(f"{p} is missing: run `cargo run --release --quiet --bin package`", pytrace=False)
     FMUS["plant"] = (str(PLANT_FMU), sha256(PLANT_FMU))
     FMUS["ctrl"] = (str(CONTROLLER_FMU), sha256(CONTROLLER_FMU))
+    if native_binary() is None:
+        pytest.fail("target/release/frictionfmu-sim is missing: run `cargo build --release --bin frictionfmu-sim`",
+                    pytrace=False)
 
 
 def cosim(*args, timeout=180, **kw):
@@ -151,7 +160,8 @@ def test_a_failed_run_is_recorded_with_the_fmus_message_and_the_next_run_is_fine
 
 # ---- the command on a LocalCluster --------------------------------------------------------
 
-def test_sweep_on_a_local_cluster_writes_rows_figures_and_resumes_with_another_mode(tmp_path):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_sweep_on_a_local_cluster_writes_rows_figures_and_resumes_with_another_mode(tmp_path, engine):
     spec = SP.default_spec()
     spec["parameters"].append({"name": "plant.sigma1", "dist": "uniform", "low": 1.0, "high": 2.0,
                                "relative": True})
@@ -161,9 +171,10 @@ def test_sweep_on_a_local_cluster_writes_rows_figures_and_resumes_with_another_m
     (tmp_path / "spec.json").write_text(json.dumps(spec))
     out = tmp_path / "sweep"
     args = ["sweep", "--runs", 6, "--modes", "1", "--stop", 2, "--workers", 2, "--seed", 7,
-            "--spec", tmp_path / "spec.json", "--out", out, "--batch", 2]
+            "--spec", tmp_path / "spec.json", "--out", out, "--batch", 2, "--engine", engine]
     p = cosim(*args)
     assert p.returncode == 0, p.stderr
+    assert f"engine: {engine}" in p.stderr
     assert "| SOB | 6 |" in p.stdout
     res = SW.read_results(out)
     assert list(res)[:9] == SW.RESULT_COLUMNS and "plant.T_c" in res and "friction_scale" in res
@@ -250,11 +261,7 @@ def scheduler():
 
 
 def _rows_in(path):
-    import pyarrow.parquet as pq
-    try:
-        return pq.read_metadata(path).num_rows
-    except (OSError, ValueError):
-        return 0
+    return rows_in(path)
 
 
 def _wait_rows(path, proc, at_least=1, timeout=90):
@@ -267,10 +274,14 @@ def _wait_rows(path, proc, at_least=1, timeout=90):
     return _rows_in(path)
 
 
-def _sweep_proc(address, out, runs, modes="0,1", stop=10):
+# Runs per fault test: a native run is ~20x shorter, so it needs more of them to be killed mid-sweep.
+FAULT_RUNS = {"native": 200, "fmpy": 40}
+
+
+def _sweep_proc(address, out, runs, modes="0,1", stop=10, engine="fmpy"):
     return subprocess.Popen([sys.executable, "-m", "cosim", "sweep", "--scheduler", address, "--runs", str(runs),
                              "--modes", modes, "--stop", str(stop), "--out", str(out), "--batch", "1",
-                             "--no-figures", "--seed", "11"],
+                             "--no-figures", "--seed", "11", "--engine", engine],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -285,22 +296,24 @@ def _assert_every_run_once(out, runs, modes, seed=11, stop=10.0):
     return res
 
 
-def test_killing_a_worker_mid_sweep_leaves_every_run_in_the_results_once(scheduler, tmp_path):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_killing_a_worker_mid_sweep_leaves_every_run_in_the_results_once(scheduler, tmp_path, engine):
     from distributed import Client
+    runs = FAULT_RUNS[engine]
     extra = _worker(scheduler)
     try:
         with Client(scheduler, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)
             before = set(c.scheduler_info()["workers"])
             out = tmp_path / "killed"
-            proc = _sweep_proc(scheduler, out, runs=40)
+            proc = _sweep_proc(scheduler, out, runs=runs, engine=engine)
             deadline = time.monotonic() + 90
             busy = set()
             while len(busy & before) < 2 and time.monotonic() < deadline and proc.poll() is None:
                 busy = {w for w, tasks in c.processing().items() if tasks}
                 time.sleep(0.02)
             seen = _rows_in(out / "results.parquet")
-            assert proc.poll() is None and seen < 80, "the sweep ended before the kill"
+            assert proc.poll() is None and seen < 2 * runs, "the sweep ended before the kill"
             os.killpg(extra.pid, signal.SIGKILL)   # the worker dies with its tasks running
         assert len(busy & before) == 2, "both workers should have had tasks at the kill"
         extra.wait(timeout=10)
@@ -308,23 +321,77 @@ def test_killing_a_worker_mid_sweep_leaves_every_run_in_the_results_once(schedul
         assert proc.returncode == 0, stderr
     finally:
         _stop(extra, signal.SIGKILL)
-    _assert_every_run_once(out, 40, (0, 1))
+    _assert_every_run_once(out, runs, (0, 1))
 
 
-def test_a_killed_sweep_resumes_where_it_stopped(scheduler, tmp_path):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_killed_sweep_resumes_where_it_stopped(scheduler, tmp_path, engine):
+    runs = FAULT_RUNS[engine]
     out = tmp_path / "resumed"
-    proc = _sweep_proc(scheduler, out, runs=40, stop=20)
+    proc = _sweep_proc(scheduler, out, runs=runs, stop=20, engine=engine)
     seen = _wait_rows(out / "results.parquet", proc, at_least=4)
-    assert proc.poll() is None and 0 < seen < 80, "the sweep ended before the kill"
-    proc.send_signal(signal.SIGKILL)       # no chance to flush: the last complete file is what stays
+    assert proc.poll() is None and 0 < seen < 2 * runs, "the sweep ended before the kill"
+    proc.send_signal(signal.SIGKILL)       # no chance to flush: the parts written are what stays
     proc.communicate(timeout=30)
     kept = _rows_in(out / "results.parquet")
-    assert 0 < kept < 80
-    proc = _sweep_proc(scheduler, out, runs=40, stop=20)
-    stdout, stderr = proc.communicate(timeout=180)
+    assert 0 < kept < 2 * runs
+    # resumed natively either way (a sweep started with fmpy too: both give the same rows)
+    proc = _sweep_proc(scheduler, out, runs=runs, stop=20, engine="native")
+    stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 0, stderr
-    assert f"resuming {out}: {kept} of 80 runs" in stderr and f"sweep: {80 - kept} runs" in stderr
-    _assert_every_run_once(out, 40, (0, 1), stop=20.0)
+    assert f"resuming {out}: {kept} of {2 * runs} runs" in stderr and f"sweep: {2 * runs - kept} runs" in stderr
+    _assert_every_run_once(out, runs, (0, 1), stop=20.0)
+
+
+# ---- the store ----------------------------------------------------------------------------------
+
+def _store_rows(store, n, start=0, every=100):
+    for i in range(start, start + n):
+        store.add({"draw": i, "mode": 2, "status": "ok", "message": "", "rms_e": 1e-6 * (1 + i % 7),
+                   "max_e": 3e-6, "max_du": 0.01 * (i % 13), "chatter": 0.0, "wall": 0.003, "x": i / 10})
+        if (i + 1 - start) % every == 0:
+            store.flush(force=True)
+    store.flush(force=True)
+
+
+def test_the_store_appends_parts_never_rewrites_them_and_grows_linearly(tmp_path):
+    import pandas as pd
+    small, large = ResultStore(tmp_path / "a", ["x"], set()), ResultStore(tmp_path / "b", ["x"], set())
+    _store_rows(small, 1_000)
+    first = parts(small.path)[0]
+    before = (first.stat().st_mtime_ns, first.read_bytes())
+    _store_rows(large, 10_000)
+    # bytes written per row: the same for 10,000 rows as for 1,000 (a store rewriting the whole
+    # file at each flush writes ~10x more per row for 10x the rows)
+    ratio = (large.bytes_written / 10_000) / (small.bytes_written / 1_000)
+    print(f"\nstore: {small.bytes_written / 1_000:.1f} bytes per row for 1,000 rows, "
+          f"{large.bytes_written / 10_000:.1f} for 10,000 (ratio {ratio:.3f})")
+    assert 0.9 < ratio < 1.1
+    assert large.bytes_written == sum(p.stat().st_size for p in parts(large.path))
+    # more rows in the same folder (a resume) add parts; the old ones keep their bytes
+    again = ResultStore(tmp_path / "a", ["x"], set())
+    assert len(again.rows) == 1_000 and not again.add({"draw": 5, "mode": 2})
+    _store_rows(again, 500, start=1_000)
+    assert (first.stat().st_mtime_ns, first.read_bytes()) == before
+    assert len(parts(small.path)) == 15
+    # one table for pandas, at the documented path
+    table = pd.read_parquet(tmp_path / "a" / "results.parquet")
+    assert len(table) == 1_500 and sorted(table["draw"]) == list(range(1_500))
+    res = SW.read_results(tmp_path / "a")
+    assert res["draw"].tolist() == list(range(1_500)) and res["x"][7] == 0.7
+
+
+def test_the_store_ignores_a_half_written_part_and_refuses_an_old_single_file(tmp_path):
+    store = ResultStore(tmp_path / "s", ["x"], set())
+    _store_rows(store, 10)
+    (store.path / ".part-000001.parquet.999.tmp").write_bytes(b"PAR1 half")   # a killed writer
+    again = ResultStore(tmp_path / "s", ["x"], set())
+    assert len(again.rows) == 10 and not list(store.path.glob(".*.tmp"))
+    assert rows_in(store.path) == 10
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "results.parquet").write_bytes(b"PAR1")
+    with pytest.raises(SW.StoreError, match="single file"):
+        ResultStore(tmp_path / "old", ["x"], set())
 
 
 def test_docs_show_the_default_spec_as_it_is():
