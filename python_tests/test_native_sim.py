@@ -5,7 +5,6 @@ message; batch mode against the fmpy worker (every metric of every run, to the l
 append-only results store. The binary is built (or found up to date) by `cargo build --release
 --bin frictionfmu-sim` at the start of the module."""
 
-import inspect
 import json
 import os
 import subprocess
@@ -24,7 +23,6 @@ from cosim.sweep_worker import metrics
 SIM = ROOT / "target" / "release" / "frictionfmu-sim"
 FMI3 = ROOT / "dist" / "fmi3"
 ORDERS = ["gauss-seidel", "jacobi", "plant-first"]
-PLANT_FIRST_IN_LOOP = "plant-first" in inspect.getsource(closed_loop)
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -62,15 +60,9 @@ def assert_traces_equal(native: dict, ref: dict, columns=None):
         np.testing.assert_array_equal(native[name], np.asarray(ref[name], dtype=float), err_msg=name)
 
 
-def orders():
-    return [pytest.param(o, marks=pytest.mark.skipif(o == "plant-first" and not PLANT_FIRST_IN_LOOP,
-                                                     reason="cosim.closed_loop has no plant-first scheme yet"))
-            for o in ORDERS]
-
-
 # ---- single runs against cosim.closed_loop ------------------------------------------------------
 
-@pytest.mark.parametrize("order", orders())
+@pytest.mark.parametrize("order", ORDERS)
 def test_traces_equal_closed_loop_bit_for_bit_for_each_ordering(tmp_path, order):
     out = tmp_path / "trace.csv"
     p = sim("--stop", 3, "--step", 0.004, "--set", "ctrl.mode=2", "--order", order, "--out", out)

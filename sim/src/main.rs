@@ -150,7 +150,7 @@ fn write_trace(path: &Path, reads: &run::Reads, trace: &master::Trace) -> Result
     for (k, t) in trace.time.iter().enumerate() {
         // {:e}: the shortest digits that read back as the same f64, in exponent form.
         write!(w, "{t:e}").map_err(io)?;
-        for x in trace.plant[k].iter().chain(&trace.ctrl[k]) {
+        for x in trace.plant_row(k).iter().chain(trace.ctrl_row(k)) {
             write!(w, ",{x:e}").map_err(io)?;
         }
         writeln!(w).map_err(io)?;

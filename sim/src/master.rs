@@ -60,11 +60,24 @@ pub fn points(stop: f64, step: f64) -> Vec<f64> {
     (0..=n).map(|k| k as f64 * step).collect()
 }
 
-/// Rows of the run: `plant[k]` and `ctrl[k]` hold what `plan` reads, at `time[k]`.
+/// Rows of the run, flat (no allocation per step): `plant_row(k)` and `ctrl_row(k)` hold what
+/// `plan` reads, at `time[k]`.
 pub struct Trace {
     pub time: Vec<f64>,
-    pub plant: Vec<Vec<f64>>,
-    pub ctrl: Vec<Vec<f64>>,
+    plant: Vec<f64>,
+    ctrl: Vec<f64>,
+    plant_width: usize,
+    ctrl_width: usize,
+}
+
+impl Trace {
+    pub fn plant_row(&self, k: usize) -> &[f64] {
+        &self.plant[k * self.plant_width..(k + 1) * self.plant_width]
+    }
+
+    pub fn ctrl_row(&self, k: usize) -> &[f64] {
+        &self.ctrl[k * self.ctrl_width..(k + 1) * self.ctrl_width]
+    }
 }
 
 struct Wires<'a> {
@@ -156,7 +169,14 @@ pub fn run(plant: &mut Slave, ctrl: &mut Slave, plan: &Plan, time: &[f64], step:
     let mut next_change = due.iter().peekable();
     let mut y = vec![0.0; plan.plant_read.len()];
     let mut c = vec![0.0; plan.ctrl_read.len()];
-    let mut trace = Trace { time: time.to_vec(), plant: Vec::with_capacity(n + 1), ctrl: Vec::with_capacity(n + 1) };
+    let (pw, cw) = (y.len(), c.len());
+    let mut trace = Trace {
+        time: time.to_vec(),
+        plant: Vec::with_capacity((n + 1) * pw),
+        ctrl: Vec::with_capacity((n + 1) * cw),
+        plant_width: pw,
+        ctrl_width: cw,
+    };
     for (k, &t) in time.iter().enumerate() {
         if let Some((_, group)) = next_change.next_if(|(at, _)| *at == k) {
             apply(group, plant, ctrl)?;
@@ -172,8 +192,8 @@ pub fn run(plant: &mut Slave, ctrl: &mut Slave, plan: &Plan, time: &[f64], step:
             }
             wires.feed_plant(plant, &c)?;
         }
-        trace.plant.push(y.clone());
-        trace.ctrl.push(c.clone());
+        trace.plant.extend_from_slice(&y);
+        trace.ctrl.extend_from_slice(&c);
         if k == n {
             break;
         }

@@ -185,12 +185,12 @@ pub fn run_once(plant: &mut Slave, ctrl: &mut Slave, spec: &RunSpec, reads: &Rea
         Err(message) => Outcome { ok: false, message, metrics: nan_metrics(), messages: logged(plant, ctrl), trace: None },
         Ok(trace) => {
             let e: Vec<f64> = match reads.e_from {
-                ErrorSource::QdMinusQ(q, qd) => trace.ctrl.iter().zip(&trace.plant).map(|(c, p)| c[qd] - p[q]).collect(),
-                ErrorSource::Ctrl(i) => trace.ctrl.iter().map(|c| c[i]).collect(),
+                ErrorSource::QdMinusQ(q, qd) => (0..trace.time.len()).map(|k| trace.ctrl_row(k)[qd] - trace.plant_row(k)[q]).collect(),
+                ErrorSource::Ctrl(i) => (0..trace.time.len()).map(|k| trace.ctrl_row(k)[i]).collect(),
                 ErrorSource::None => vec![f64::NAN; trace.time.len()],
             };
             let u: Vec<f64> = match reads.u_at {
-                Some(i) => trace.ctrl.iter().map(|c| c[i]).collect(),
+                Some(i) => (0..trace.time.len()).map(|k| trace.ctrl_row(k)[i]).collect(),
                 None => vec![f64::NAN; trace.time.len()],
             };
             let m = metrics::metrics(&trace.time, &e, &u, spec.du_chatter);
