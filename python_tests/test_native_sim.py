@@ -221,3 +221,80 @@ def test_batch_with_bad_fmu_paths_names_them():
     assert p.returncode == 2 and "--plant: /no/such.fmu is not a file" in p.stderr
     p = sim("batch", "--stop", "3", stdin="")
     assert p.returncode == 2 and "batch takes --plant and --controller only" in p.stderr
+
+
+# ---- an FMU not written here --------------------------------------------------------------------
+
+def _fmpy_template_plant(folder: Path) -> Path:
+    """An FMI 3.0 Co-Simulation FMU in C that this project did not write: FMPy's model template
+    (fmpy.template.create_fmu renders fmpy/templates/model.c for a model description), here with
+    an input u and outputs q, qdot, compiled with gcc. Its doStep does nothing, so q and qdot hold
+    their initial 0: a plant stand-in that is not ours. (The Modelica Reference-FMUs would be the
+    better stand-in, but no package registry reachable here ships their sources.)"""
+    import uuid
+    from datetime import datetime, timezone
+
+    import fmpy
+    from fmpy.model_description import CoSimulation, ModelDescription, ModelVariable, ScalarVariable, Unknown
+    from fmpy.template import create_fmu
+
+    md = ModelDescription()
+    md.fmiVersion, md.modelName, md.instantiationToken = "3.0", "HeldPlant", str(uuid.uuid4())
+    md.description, md.generationTool = "outputs held at 0", f"FMPy {fmpy.__version__}"
+    md.generationDateAndTime = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    md.coSimulation = CoSimulation(modelIdentifier="HeldPlant")
+    md.modelVariables.append(ScalarVariable(name="time", valueReference=0, type="Float64", causality="independent",
+                                            variability="continuous", description="time"))
+    for vr, (name, causality) in enumerate([("u", "input"), ("q", "output"), ("qdot", "output")], start=1):
+        v = ModelVariable(name=name, valueReference=vr, type="Float64", causality=causality, variability="continuous",
+                          description=name)
+        if causality == "input":
+            v.start = "0"
+        else:
+            md.outputs.append(Unknown(variable=v))
+            md.initialUnknowns.append(Unknown(variable=v))
+        md.modelVariables.append(v)
+    source = folder / "source.fmu"
+    create_fmu(md, source)
+    tree = folder / "tree"
+    with zipfile.ZipFile(source) as z:
+        z.extractall(tree)
+    (tree / "binaries" / "x86_64-linux").mkdir(parents=True)
+    headers = Path(fmpy.__file__).parent / "c-code"
+    p = subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-I", str(headers), str(tree / "sources" / "model.c"),
+                        "-o", str(tree / "binaries" / "x86_64-linux" / "HeldPlant.so")], capture_output=True, text=True)
+    if p.returncode != 0:
+        pytest.fail(f"gcc could not build FMPy's template FMU:\n{p.stderr[-2000:]}", pytrace=False)
+    fmu = folder / "HeldPlant.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        for f in sorted(tree.rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(tree).as_posix())
+    return fmu
+
+
+def test_a_c_fmu_not_written_here_runs_as_the_plant(tmp_path):
+    """FMPy's FMI 3.0 template as the plant, our FMI 2.0 controller: u is the controller's answer to
+    q = qdot = 0 at every step, as an fmpy master feeding it zeros computes it."""
+    from cosim.fmu import Slave
+    plant = _fmpy_template_plant(tmp_path)
+    out = tmp_path / "held.csv"
+    p = sim("--plant", plant, "--stop", 2, "--set", "ctrl.mode=1", "--out", out)
+    assert p.returncode == 0, p.stderr
+    native = read_trace(out)
+    assert set(native) == {"time", "plant.q", "plant.qdot"} | {n for n in native if n.startswith("ctrl.")}
+    assert np.all(native["plant.q"] == 0) and np.all(native["plant.qdot"] == 0)
+    ctrl = Slave(CONTROLLER_FMU, "controller", {"mode": 1}, stop_time=2.0)
+    try:
+        u = []
+        for k, t in enumerate(native["time"]):
+            ctrl.set("q", 0.0)
+            ctrl.set("qdot", 0.0)
+            u.append(ctrl.get("u"))
+            if k < len(native["time"]) - 1:
+                ctrl.doStep(t, 0.004)
+    finally:
+        ctrl.free()
+    np.testing.assert_array_equal(native["ctrl.u"], u)
+    assert np.ptp(u) > 0.1     # the controller drives a plant that does not move: u grows
+    assert summary(p)["status"] == "ok"
