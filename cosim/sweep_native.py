@@ -34,6 +34,18 @@ def binary() -> Path | None:
     return built if built.is_file() else None
 
 
+def build(timeout: float = 3000) -> Path:
+    """`cargo build --release --bin frictionfmu-sim` in this checkout (quick when up to date);
+    the binary's path, or RuntimeError with cargo's last words."""
+    env = {**os.environ, "CARGO_BUILD_JOBS": os.environ.get("CARGO_BUILD_JOBS", "1")}
+    p = subprocess.run(["cargo", "build", "--release", "--quiet", "--bin", "frictionfmu-sim"], cwd=ROOT,
+                       capture_output=True, text=True, env=env, timeout=timeout)
+    built = ROOT / "target" / "release" / "frictionfmu-sim"
+    if p.returncode != 0 or not built.is_file():
+        raise RuntimeError(f"cargo build --release --bin frictionfmu-sim failed:\n{p.stderr[-3000:]}")
+    return built
+
+
 class BatchProcess:
     """One `frictionfmu-sim batch` child: a line in, a line out, per run."""
 

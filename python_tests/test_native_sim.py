@@ -6,7 +6,6 @@ append-only results store. The binary is built (or found up to date) by `cargo b
 --bin frictionfmu-sim` at the start of the module."""
 
 import json
-import os
 import subprocess
 import sys
 import zipfile
@@ -18,6 +17,7 @@ import pytest
 from cosim import spec as SP
 from cosim.loop import CONTROLLER_FMU, PLANT_FMU, ROOT, closed_loop
 from cosim.metrics import tracking_error
+from cosim.sweep_native import build
 from cosim.sweep_worker import metrics
 
 SIM = ROOT / "target" / "release" / "frictionfmu-sim"
@@ -30,11 +30,10 @@ def built():
     for p in (PLANT_FMU, CONTROLLER_FMU, FMI3 / "LuGreBallScrew.fmu", FMI3 / "FrictionController.fmu"):
         if not p.is_file():
             pytest.fail(f"{p} is missing: run `cargo run --release --quiet --bin package`", pytrace=False)
-    env = {**os.environ, "CARGO_BUILD_JOBS": os.environ.get("CARGO_BUILD_JOBS", "1")}
-    p = subprocess.run(["cargo", "build", "--release", "--quiet", "--bin", "frictionfmu-sim"], cwd=ROOT,
-                       capture_output=True, text=True, env=env, timeout=3000)
-    if p.returncode != 0 or not SIM.is_file():
-        pytest.fail(f"cargo build --release --bin frictionfmu-sim failed:\n{p.stderr[-3000:]}", pytrace=False)
+    try:
+        assert build() == SIM
+    except RuntimeError as exc:
+        pytest.fail(str(exc), pytrace=False)
 
 
 def sim(*args, stdin=None, timeout=120):

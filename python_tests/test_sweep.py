@@ -24,6 +24,7 @@ from cosim import sweep as SW  # noqa: E402
 from cosim.loop import CONTROLLER_FMU, PLANT_FMU, ROOT, closed_loop  # noqa: E402
 from cosim.metrics import tracking_error  # noqa: E402
 from cosim.sweep_native import binary as native_binary  # noqa: E402
+from cosim.sweep_native import build as build_native  # noqa: E402
 from cosim.sweep_store import ResultStore, parts, rows_in  # noqa: E402
 from cosim.sweep_worker import Pair, run_batch, sha256  # noqa: E402
 
@@ -42,9 +43,11 @@ def fmus_built():
             pytest.fail(f"{p} is missing: run `cargo run --release --quiet --bin package`", pytrace=False)
     FMUS["plant"] = (str(PLANT_FMU), sha256(PLANT_FMU))
     FMUS["ctrl"] = (str(CONTROLLER_FMU), sha256(CONTROLLER_FMU))
-    if native_binary() is None:
-        pytest.fail("target/release/frictionfmu-sim is missing: run `cargo build --release --bin frictionfmu-sim`",
-                    pytrace=False)
+    try:
+        build_native()   # quick when up to date; the native engine's tests need the current binary
+    except RuntimeError as exc:
+        pytest.fail(str(exc), pytrace=False)
+    assert native_binary() is not None
 
 
 def cosim(*args, timeout=180, **kw):
