@@ -1,6 +1,8 @@
-"""What a sweep runs on a Dask worker: one FMU pair per worker thread, kept instantiated and
-reset between runs, and the closed loop of `cosim.closed_loop` (Gauss-Seidel, the controller
-reads the plant's outputs of t_k, the plant then reads u) with only the traces the metrics need.
+"""What a sweep runs on a Dask worker with the fmpy engine (the reference; the native engine,
+cosim/sweep_native.py, runs the same loop in frictionfmu-sim): one FMU pair per worker thread,
+kept instantiated and reset between runs, and the closed loop of `cosim.closed_loop`
+(Gauss-Seidel, the controller reads the plant's outputs of t_k, the plant then reads u) with only
+the traces the metrics need.
 
 Between runs each FMU gets fmi2Reset, then fmi2SetupExperiment, fmi2EnterInitializationMode,
 the run's start values, fmi2ExitInitializationMode: the same calls in the same order as a fresh
