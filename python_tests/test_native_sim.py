@@ -75,6 +75,14 @@ def test_traces_equal_closed_loop_bit_for_bit_for_each_ordering(tmp_path, order)
     assert s["status"] == "ok" and {k: s[k] for k in m} == m   # == on floats: bit for bit
 
 
+def test_plant_first_with_the_controllers_input_timing_equals_closed_loop(tmp_path):
+    out = tmp_path / "trace.csv"
+    p = sim("--stop", 2, "--set", "ctrl.mode=2", "--set", "ctrl.input_timing=1", "--order", "plant-first", "--out", out)
+    assert p.returncode == 0, p.stderr
+    ref = closed_loop(stop=2.0, step=0.004, mode=2, controller_values={"input_timing": 1}, order="plant-first")
+    assert_traces_equal(read_trace(out), ref)
+
+
 def test_orderings_differ_from_each_other(tmp_path):
     u = {}
     for order in ORDERS:
