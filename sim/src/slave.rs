@@ -67,6 +67,9 @@ impl Slave {
         }
     }
 
+    // Only on an error: kept out of the hot path of the per-step calls.
+    #[cold]
+    #[inline(never)]
     fn failed(&self, what: &str, status: &str) -> String {
         let said = messages::peek(self.who, messages::Severity::Info);
         let mut text = format!("{}: {what} failed ({status})", self.role);
@@ -84,8 +87,10 @@ impl Slave {
     }
 
     fn instance(&mut self) -> Result<&mut Instance, String> {
-        let role = self.role;
-        self.instance.as_mut().ok_or_else(|| format!("{role}: no instance (a previous error freed it)"))
+        match self.instance.as_mut() {
+            Some(i) => Ok(i),
+            None => Err(gone(self.role)),
+        }
     }
 
     /// fmiReset: back to the state right after instantiation.
@@ -184,6 +189,12 @@ impl Slave {
         };
         r.map_err(|s| self.failed(&format!("doStep at t = {t} s"), &s))
     }
+}
+
+#[cold]
+#[inline(never)]
+fn gone(role: &str) -> String {
+    format!("{role}: no instance (a previous error freed it)")
 }
 
 impl Drop for Slave {
