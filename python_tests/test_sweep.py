@@ -65,13 +65,19 @@ def test_default_spec_spans_the_issue_and_names_its_columns():
     s = checked()
     cols = s.columns()
     for c in ["friction_scale", *SP.FRICTION, "plant.J", "plant.qdot_s", "plant.stribeck_exponent",
-              "plant.encoder_counts", "ctrl.sample_period", "ctrl.computation_delay", "plant.T_load", "load_time"]:
+              "plant.encoder_counts", "ctrl.sample_period", "ctrl.velocity_source", "ctrl.computation_delay",
+              "plant.T_load", "load_time"]:
         assert c in cols
-    assert s.integer_columns() == {"plant.encoder_counts", "ctrl.computation_delay"}
+    assert s.integer_columns() == {"plant.encoder_counts", "ctrl.computation_delay", "ctrl.velocity_source"}
     # --print-spec prints exactly the default, and it checks
     p = cosim("sweep", "--print-spec")
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout) == SP.default_spec()
+
+
+def _dim(raw, name):
+    """The dimension of a raw spec with this name (the default spec's order may change)."""
+    return next(p for p in raw["parameters"] if p["name"] == name)
 
 
 @pytest.mark.parametrize("change, words", [
@@ -82,9 +88,9 @@ def test_default_spec_spans_the_issue_and_names_its_columns():
      "more than one"),
     (lambda r: r["parameters"][0].update(dist="normal"), "dist must be"),
     (lambda r: r["parameters"][0].update(low=4.0), "low 4.0 > high"),
-    (lambda r: r["parameters"][4].update(dist="uniform", low=0, high=1e5), "Integer"),
-    (lambda r: r["parameters"][7].pop("step_at"), "step_at"),
-    (lambda r: r["parameters"][7].update(step_at="plant.J"), "not a factor"),
+    (lambda r: _dim(r, "plant.encoder_counts").update(dist="uniform", low=0, high=1e5), "Integer"),
+    (lambda r: _dim(r, "plant.T_load").pop("step_at"), "step_at"),
+    (lambda r: _dim(r, "plant.T_load").update(step_at="plant.J"), "not a factor"),
     (lambda r: r.update(sampling="sobol"), "sampling"),
     (lambda r: r.update(loop={"position_output": "z"}), "position_output"),
 ])
@@ -117,7 +123,8 @@ def test_draws_scale_the_friction_set_relative_values_and_place_the_load_step():
         assert 0.8 * 0.246 <= d.plant["J"] <= 1.2 * 0.246
         assert 0.5 * 0.056 <= d.plant["qdot_s"] <= 1.5 * 0.056
         assert d.plant["encoder_counts"] in (0, 40000, 100000, 1000000)
-        assert 0.002 <= d.ctrl["sample_period"] <= 0.008 and d.ctrl["computation_delay"] in (0, 1)
+        assert 0.001 <= d.ctrl["sample_period"] <= 0.010 and d.ctrl["computation_delay"] in (0, 1)
+        assert d.ctrl["velocity_source"] in (0, 2)
         assert "T_load" not in d.plant  # an input: a step, not a start value
         (when, name, value), = d.steps
         assert name == "plant.T_load" and 5.0 <= when <= 15.0 and when == d.columns["load_time"]
