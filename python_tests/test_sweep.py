@@ -1,7 +1,8 @@
-"""`python -m cosim sweep` (issue 12, parts 1 and 3): the spec and its draws, the worker's reused
-FMU pair against a fresh closed loop, failed runs recorded, the command on a LocalCluster, and the
-faults on a real `dask scheduler` + `dask worker` processes on the loopback address: a worker
-killed mid-sweep, a sweep killed and resumed. Few, short runs: about a minute in all."""
+"""`python -m cosim sweep` (issue 12, parts 1 and 3; issue 20): the spec and its draws, the worker's
+reused FMU pair against a fresh closed loop, failed runs recorded, the command on a LocalCluster,
+and the faults on a real `dask scheduler` + `dask worker` processes on the loopback address: a
+worker killed mid-sweep, a sweep killed and resumed, each with both engines (native:
+frictionfmu-sim, fmpy); the append-only results store. Few, short runs: a few minutes in all."""
 
 import json
 import os
@@ -22,11 +23,17 @@ from cosim import spec as SP  # noqa: E402
 from cosim import sweep as SW  # noqa: E402
 from cosim.loop import CONTROLLER_FMU, PLANT_FMU, ROOT, closed_loop  # noqa: E402
 from cosim.metrics import tracking_error  # noqa: E402
+from cosim.sweep_native import binary as native_binary  # noqa: E402
+from cosim.sweep_native import build as build_native  # noqa: E402
+from cosim.sweep_store import ResultStore, parts, rows_in  # noqa: E402
 from cosim.sweep_worker import Pair, run_batch, sha256  # noqa: E402
 
 LOOPBACK = "127.0.0.1"
 DASK = Path(sys.executable).with_name("dask")
 FMUS = {"plant": (str(PLANT_FMU), None), "ctrl": (str(CONTROLLER_FMU), None)}
+
+
+ENGINES = ["native", "fmpy"]
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -36,6 +43,11 @@ def fmus_built():
             pytest.fail(f"{p} is missing: run `cargo run --release --quiet --bin package`", pytrace=False)
     FMUS["plant"] = (str(PLANT_FMU), sha256(PLANT_FMU))
     FMUS["ctrl"] = (str(CONTROLLER_FMU), sha256(CONTROLLER_FMU))
+    try:
+        build_native()   # quick when up to date; the native engine's tests need the current binary
+    except RuntimeError as exc:
+        pytest.fail(str(exc), pytrace=False)
+    assert native_binary() is not None
 
 
 def cosim(*args, timeout=180, **kw):
@@ -53,13 +65,19 @@ def test_default_spec_spans_the_issue_and_names_its_columns():
     s = checked()
     cols = s.columns()
     for c in ["friction_scale", *SP.FRICTION, "plant.J", "plant.qdot_s", "plant.stribeck_exponent",
-              "plant.encoder_counts", "ctrl.sample_period", "ctrl.computation_delay", "plant.T_load", "load_time"]:
+              "plant.encoder_counts", "ctrl.sample_period", "ctrl.velocity_source", "ctrl.computation_delay",
+              "plant.T_load", "load_time"]:
         assert c in cols
-    assert s.integer_columns() == {"plant.encoder_counts", "ctrl.computation_delay"}
+    assert s.integer_columns() == {"plant.encoder_counts", "ctrl.computation_delay", "ctrl.velocity_source"}
     # --print-spec prints exactly the default, and it checks
     p = cosim("sweep", "--print-spec")
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout) == SP.default_spec()
+
+
+def _dim(raw, name):
+    """The dimension of a raw spec with this name (the default spec's order may change)."""
+    return next(p for p in raw["parameters"] if p["name"] == name)
 
 
 @pytest.mark.parametrize("change, words", [
@@ -70,9 +88,9 @@ def test_default_spec_spans_the_issue_and_names_its_columns():
      "more than one"),
     (lambda r: r["parameters"][0].update(dist="normal"), "dist must be"),
     (lambda r: r["parameters"][0].update(low=4.0), "low 4.0 > high"),
-    (lambda r: r["parameters"][4].update(dist="uniform", low=0, high=1e5), "Integer"),
-    (lambda r: r["parameters"][7].pop("step_at"), "step_at"),
-    (lambda r: r["parameters"][7].update(step_at="plant.J"), "not a factor"),
+    (lambda r: _dim(r, "plant.encoder_counts").update(dist="uniform", low=0, high=1e5), "Integer"),
+    (lambda r: _dim(r, "plant.T_load").pop("step_at"), "step_at"),
+    (lambda r: _dim(r, "plant.T_load").update(step_at="plant.J"), "not a factor"),
     (lambda r: r.update(sampling="sobol"), "sampling"),
     (lambda r: r.update(loop={"position_output": "z"}), "position_output"),
 ])
@@ -105,7 +123,8 @@ def test_draws_scale_the_friction_set_relative_values_and_place_the_load_step():
         assert 0.8 * 0.246 <= d.plant["J"] <= 1.2 * 0.246
         assert 0.5 * 0.056 <= d.plant["qdot_s"] <= 1.5 * 0.056
         assert d.plant["encoder_counts"] in (0, 40000, 100000, 1000000)
-        assert 0.002 <= d.ctrl["sample_period"] <= 0.008 and d.ctrl["computation_delay"] in (0, 1)
+        assert 0.001 <= d.ctrl["sample_period"] <= 0.010 and d.ctrl["computation_delay"] in (0, 1)
+        assert d.ctrl["velocity_source"] in (0, 2)
         assert "T_load" not in d.plant  # an input: a step, not a start value
         (when, name, value), = d.steps
         assert name == "plant.T_load" and 5.0 <= when <= 15.0 and when == d.columns["load_time"]
@@ -151,7 +170,8 @@ def test_a_failed_run_is_recorded_with_the_fmus_message_and_the_next_run_is_fine
 
 # ---- the command on a LocalCluster --------------------------------------------------------
 
-def test_sweep_on_a_local_cluster_writes_rows_figures_and_resumes_with_another_mode(tmp_path):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_sweep_on_a_local_cluster_writes_rows_figures_and_resumes_with_another_mode(tmp_path, engine):
     spec = SP.default_spec()
     spec["parameters"].append({"name": "plant.sigma1", "dist": "uniform", "low": 1.0, "high": 2.0,
                                "relative": True})
@@ -161,9 +181,10 @@ def test_sweep_on_a_local_cluster_writes_rows_figures_and_resumes_with_another_m
     (tmp_path / "spec.json").write_text(json.dumps(spec))
     out = tmp_path / "sweep"
     args = ["sweep", "--runs", 6, "--modes", "1", "--stop", 2, "--workers", 2, "--seed", 7,
-            "--spec", tmp_path / "spec.json", "--out", out, "--batch", 2]
+            "--spec", tmp_path / "spec.json", "--out", out, "--batch", 2, "--engine", engine]
     p = cosim(*args)
     assert p.returncode == 0, p.stderr
+    assert f"engine: {engine}" in p.stderr
     assert "| SOB | 6 |" in p.stdout
     res = SW.read_results(out)
     assert list(res)[:9] == SW.RESULT_COLUMNS and "plant.T_c" in res and "friction_scale" in res
@@ -250,11 +271,7 @@ def scheduler():
 
 
 def _rows_in(path):
-    import pyarrow.parquet as pq
-    try:
-        return pq.read_metadata(path).num_rows
-    except (OSError, ValueError):
-        return 0
+    return rows_in(path)
 
 
 def _wait_rows(path, proc, at_least=1, timeout=90):
@@ -267,10 +284,14 @@ def _wait_rows(path, proc, at_least=1, timeout=90):
     return _rows_in(path)
 
 
-def _sweep_proc(address, out, runs, modes="0,1", stop=10):
+# Runs per fault test: a native run is ~20x shorter, so it needs more of them to be killed mid-sweep.
+FAULT_RUNS = {"native": 200, "fmpy": 40}
+
+
+def _sweep_proc(address, out, runs, modes="0,1", stop=10, engine="fmpy"):
     return subprocess.Popen([sys.executable, "-m", "cosim", "sweep", "--scheduler", address, "--runs", str(runs),
                              "--modes", modes, "--stop", str(stop), "--out", str(out), "--batch", "1",
-                             "--no-figures", "--seed", "11"],
+                             "--no-figures", "--seed", "11", "--engine", engine],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -285,22 +306,24 @@ def _assert_every_run_once(out, runs, modes, seed=11, stop=10.0):
     return res
 
 
-def test_killing_a_worker_mid_sweep_leaves_every_run_in_the_results_once(scheduler, tmp_path):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_killing_a_worker_mid_sweep_leaves_every_run_in_the_results_once(scheduler, tmp_path, engine):
     from distributed import Client
+    runs = FAULT_RUNS[engine]
     extra = _worker(scheduler)
     try:
         with Client(scheduler, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)
             before = set(c.scheduler_info()["workers"])
             out = tmp_path / "killed"
-            proc = _sweep_proc(scheduler, out, runs=40)
+            proc = _sweep_proc(scheduler, out, runs=runs, engine=engine)
             deadline = time.monotonic() + 90
             busy = set()
             while len(busy & before) < 2 and time.monotonic() < deadline and proc.poll() is None:
                 busy = {w for w, tasks in c.processing().items() if tasks}
                 time.sleep(0.02)
             seen = _rows_in(out / "results.parquet")
-            assert proc.poll() is None and seen < 80, "the sweep ended before the kill"
+            assert proc.poll() is None and seen < 2 * runs, "the sweep ended before the kill"
             os.killpg(extra.pid, signal.SIGKILL)   # the worker dies with its tasks running
         assert len(busy & before) == 2, "both workers should have had tasks at the kill"
         extra.wait(timeout=10)
@@ -308,23 +331,77 @@ def test_killing_a_worker_mid_sweep_leaves_every_run_in_the_results_once(schedul
         assert proc.returncode == 0, stderr
     finally:
         _stop(extra, signal.SIGKILL)
-    _assert_every_run_once(out, 40, (0, 1))
+    _assert_every_run_once(out, runs, (0, 1))
 
 
-def test_a_killed_sweep_resumes_where_it_stopped(scheduler, tmp_path):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_killed_sweep_resumes_where_it_stopped(scheduler, tmp_path, engine):
+    runs = FAULT_RUNS[engine]
     out = tmp_path / "resumed"
-    proc = _sweep_proc(scheduler, out, runs=40, stop=20)
+    proc = _sweep_proc(scheduler, out, runs=runs, stop=20, engine=engine)
     seen = _wait_rows(out / "results.parquet", proc, at_least=4)
-    assert proc.poll() is None and 0 < seen < 80, "the sweep ended before the kill"
-    proc.send_signal(signal.SIGKILL)       # no chance to flush: the last complete file is what stays
+    assert proc.poll() is None and 0 < seen < 2 * runs, "the sweep ended before the kill"
+    proc.send_signal(signal.SIGKILL)       # no chance to flush: the parts written are what stays
     proc.communicate(timeout=30)
     kept = _rows_in(out / "results.parquet")
-    assert 0 < kept < 80
-    proc = _sweep_proc(scheduler, out, runs=40, stop=20)
-    stdout, stderr = proc.communicate(timeout=180)
+    assert 0 < kept < 2 * runs
+    # resumed natively either way (a sweep started with fmpy too: both give the same rows)
+    proc = _sweep_proc(scheduler, out, runs=runs, stop=20, engine="native")
+    stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 0, stderr
-    assert f"resuming {out}: {kept} of 80 runs" in stderr and f"sweep: {80 - kept} runs" in stderr
-    _assert_every_run_once(out, 40, (0, 1), stop=20.0)
+    assert f"resuming {out}: {kept} of {2 * runs} runs" in stderr and f"sweep: {2 * runs - kept} runs" in stderr
+    _assert_every_run_once(out, runs, (0, 1), stop=20.0)
+
+
+# ---- the store ----------------------------------------------------------------------------------
+
+def _store_rows(store, n, start=0, every=100):
+    for i in range(start, start + n):
+        store.add({"draw": i, "mode": 2, "status": "ok", "message": "", "rms_e": 1e-6 * (1 + i % 7),
+                   "max_e": 3e-6, "max_du": 0.01 * (i % 13), "chatter": 0.0, "wall": 0.003, "x": i / 10})
+        if (i + 1 - start) % every == 0:
+            store.flush(force=True)
+    store.flush(force=True)
+
+
+def test_the_store_appends_parts_never_rewrites_them_and_grows_linearly(tmp_path):
+    import pandas as pd
+    small, large = ResultStore(tmp_path / "a", ["x"], set()), ResultStore(tmp_path / "b", ["x"], set())
+    _store_rows(small, 1_000)
+    first = parts(small.path)[0]
+    before = (first.stat().st_mtime_ns, first.read_bytes())
+    _store_rows(large, 10_000)
+    # bytes written per row: the same for 10,000 rows as for 1,000 (a store rewriting the whole
+    # file at each flush writes ~10x more per row for 10x the rows)
+    ratio = (large.bytes_written / 10_000) / (small.bytes_written / 1_000)
+    print(f"\nstore: {small.bytes_written / 1_000:.1f} bytes per row for 1,000 rows, "
+          f"{large.bytes_written / 10_000:.1f} for 10,000 (ratio {ratio:.3f})")
+    assert 0.9 < ratio < 1.1
+    assert large.bytes_written == sum(p.stat().st_size for p in parts(large.path))
+    # more rows in the same folder (a resume) add parts; the old ones keep their bytes
+    again = ResultStore(tmp_path / "a", ["x"], set())
+    assert len(again.rows) == 1_000 and not again.add({"draw": 5, "mode": 2})
+    _store_rows(again, 500, start=1_000)
+    assert (first.stat().st_mtime_ns, first.read_bytes()) == before
+    assert len(parts(small.path)) == 15
+    # one table for pandas, at the documented path
+    table = pd.read_parquet(tmp_path / "a" / "results.parquet")
+    assert len(table) == 1_500 and sorted(table["draw"]) == list(range(1_500))
+    res = SW.read_results(tmp_path / "a")
+    assert res["draw"].tolist() == list(range(1_500)) and res["x"][7] == 0.7
+
+
+def test_the_store_ignores_a_half_written_part_and_refuses_an_old_single_file(tmp_path):
+    store = ResultStore(tmp_path / "s", ["x"], set())
+    _store_rows(store, 10)
+    (store.path / ".part-000001.parquet.999.tmp").write_bytes(b"PAR1 half")   # a killed writer
+    again = ResultStore(tmp_path / "s", ["x"], set())
+    assert len(again.rows) == 10 and not list(store.path.glob(".*.tmp"))
+    assert rows_in(store.path) == 10
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "results.parquet").write_bytes(b"PAR1")
+    with pytest.raises(SW.StoreError, match="single file"):
+        ResultStore(tmp_path / "old", ["x"], set())
 
 
 def test_docs_show_the_default_spec_as_it_is():
