@@ -5,6 +5,7 @@ cd "$(dirname "$0")/.."
 bash scripts/system-deps.sh
 bash scripts/venv.sh
 cargo run --release --quiet --bin package
+cargo build --release --quiet --bin frictionfmu-sim
 cargo test --workspace --release
 .venv/bin/python -m pytest python_tests -q -rA "$@"
 bash scripts/valgrind.sh
