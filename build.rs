@@ -1,6 +1,6 @@
 //! Renders each FMU's modelDescription.xml, FMI 2.0 and FMI 3.0, from its variable table
 //! (the single source of truth) into OUT_DIR; the library embeds the texts and their GUID /
-//! instantiationToken.
+//! instantiationToken. The renderers are the modules under build_script/.
 
 #[allow(dead_code)]
 #[path = "src/variables.rs"]
@@ -12,19 +12,19 @@ mod lugre_ball_screw;
 #[path = "src/models/friction_controller/variables.rs"]
 mod friction_controller;
 
-#[path = "build/description_parts.rs"]
+#[path = "build_script/description_parts.rs"]
 mod description_parts;
 
-#[path = "build/fmi2_description.rs"]
+#[path = "build_script/fmi2_description.rs"]
 mod fmi2_description;
 
-#[path = "build/fmi3_description.rs"]
+#[path = "build_script/fmi3_description.rs"]
 mod fmi3_description;
 
 fn main() {
     println!("cargo:rerun-if-changed=src/variables.rs");
     println!("cargo:rerun-if-changed=src/models");
-    println!("cargo:rerun-if-changed=build");
+    println!("cargo:rerun-if-changed=build_script");
     let out_dir = std::path::PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
     let write = |name: String, text: &str| std::fs::write(out_dir.join(&name), text).unwrap_or_else(|e| panic!("{name}: {e}"));
     for info in [

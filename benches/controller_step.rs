@@ -11,13 +11,13 @@ use std::time::Instant;
 use frictionfmu::control::controller::{ControllerParams, FrictionController as Controller};
 use frictionfmu::control::reference::ReferenceSample;
 use frictionfmu::fmi2::types::*;
-use frictionfmu::integrator::Dopri5;
 use frictionfmu::model::Model;
 use frictionfmu::models::friction_controller::Var;
 use frictionfmu::models::FrictionController;
 use frictionfmu::plant::{BallScrew, DrivenShaft};
 
 frictionfmu::export_fmi2!(FrictionController);
+use common::dopri5::Dopri5;
 use fmi2_exports::*;
 
 #[global_allocator]

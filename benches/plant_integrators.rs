@@ -10,8 +10,9 @@ mod common;
 use std::hint::black_box;
 use std::time::Instant;
 
-use frictionfmu::dopri5_ros4::Dopri5Ros4;
-use frictionfmu::integrator::{Dopri5, StepStats};
+use frictionfmu::integrate::dopri5_ros4::Dopri5Ros4;
+use common::dopri5::Dopri5;
+use frictionfmu::integrate::StepStats;
 use frictionfmu::plant::{BallScrew, DrivenShaft};
 
 #[global_allocator]

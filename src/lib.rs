@@ -1,20 +1,20 @@
 //! frictionfmu: a LuGre ball-screw servo and the friction-compensating controller
-//! of the paper as FMI 2.0 Co-Simulation FMUs.
+//! of the paper as FMI 2.0 and FMI 3.0 FMUs (Co-Simulation; the plant also Model Exchange).
 //!
-//! Layout: plain math modules (no FMI) — [`lugre`], [`plant`], [`integrator`],
-//! [`control`]; the [`Model`](model::Model) trait that each FMU implements in
-//! [`models`]; and the generic FMI 2.0 glue in [`fmi2`], exported per FMU by the
-//! thin cdylib crates under `fmus/`.
+//! Layout: plain math modules (no FMI) — the [`plant`] (LuGre friction, the ball-screw shaft,
+//! the paper's cases), the integrators in [`integrate`], the controller in [`control`]; the
+//! variable declaration ([`variables`]) and the [`Model`](model::Model) trait that each FMU
+//! implements in [`models`]; the version-neutral FMU [`instance`] under the thin FMI 2.0
+//! ([`fmi2`]) and FMI 3.0 ([`fmi3`]) glue, exported per FMU by the cdylib crates under `fmus/`.
 
 pub mod variables;
 
 pub mod finite;
 
-pub mod integrator;
-pub mod lugre;
+pub mod integrate;
 pub mod plant;
-pub mod rosenbrock;
-pub mod dopri5_ros4;
+/// `crate::lugre` as `src/control/` still names it (the module is [`plant::lugre`]).
+pub use plant::lugre;
 
 pub mod control;
 

@@ -41,16 +41,18 @@ pub struct Variable {
     /// Start value (Integer variables hold an exactly representable integer).
     pub start: Option<f64>,
     pub description: &'static str,
-    /// Names of the inputs an output depends on at the same instant (direct feedthrough).
-    pub depends_on: &'static [&'static str],
-    /// Names of the parameters/inputs an output depends on during initialisation.
-    pub initial_depends_on: &'static [&'static str],
+    /// Value references of the knowns (inputs, continuous states) an unknown (output, state
+    /// derivative) depends on at the same instant: its runtime dependencies.
+    pub depends_on: &'static [u32],
+    /// Value references of the parameters (and inputs) an unknown depends on during
+    /// initialisation, beyond the inputs among `depends_on` (see [`ModelInfo::initial_dependencies`]).
+    pub initial_depends_on: &'static [u32],
     /// Inclusive bounds declared in the XML (`min`/`max`); checked by the model too.
     pub min: Option<f64>,
     pub max: Option<f64>,
     /// The variable this one is the time derivative of (FMI 2.0 2.2.7 `derivative`, FMI 3.0
     /// 2.4.7.4): it makes that variable a continuous state of Model Exchange.
-    pub derivative_of: Option<&'static str>,
+    pub derivative_of: Option<u32>,
 }
 
 impl Variable {
@@ -89,12 +91,12 @@ impl Variable {
         self.description = description;
         self
     }
-    pub const fn depends_on(mut self, names: &'static [&'static str]) -> Self {
-        self.depends_on = names;
+    pub const fn depends_on(mut self, knowns: &'static [u32]) -> Self {
+        self.depends_on = knowns;
         self
     }
-    pub const fn initial_depends_on(mut self, names: &'static [&'static str]) -> Self {
-        self.initial_depends_on = names;
+    pub const fn initial_depends_on(mut self, knowns: &'static [u32]) -> Self {
+        self.initial_depends_on = knowns;
         self
     }
     pub const fn min(mut self, min: f64) -> Self {
@@ -105,7 +107,7 @@ impl Variable {
         self.max = Some(max);
         self
     }
-    pub const fn derivative_of(mut self, state: &'static str) -> Self {
+    pub const fn derivative_of(mut self, state: u32) -> Self {
         self.derivative_of = Some(state);
         self
     }
@@ -133,6 +135,12 @@ pub struct ModelInfo {
 }
 
 impl ModelInfo {
+    /// The same variables on a model that computes nothing, called `model_identifier`: the floor
+    /// of a master's call overhead (Co-Simulation only).
+    pub const fn inert(&self, model_identifier: &'static str, description: &'static str) -> ModelInfo {
+        ModelInfo { model_identifier, model_name: model_identifier, description, variables: self.variables, model_exchange: false }
+    }
+
     /// The state derivatives in value-reference order; this order is the order of the
     /// continuous-state vector (FMI 2.0 section 2.2.8, FMI 3.0 section 2.4.8).
     pub fn state_derivatives(&self) -> impl Iterator<Item = &'static Variable> {
@@ -146,8 +154,51 @@ impl ModelInfo {
 
     /// Whether `v` is a continuous state (some variable is its derivative).
     pub fn is_state(&self, v: &Variable) -> bool {
-        self.state_derivatives().any(|d| d.derivative_of == Some(v.name))
+        self.state_derivatives().any(|d| d.derivative_of == Some(v.value_reference))
     }
+
+    /// The variable with value reference `vr` (the table is in value-reference order).
+    pub fn variable(&self, vr: u32) -> &'static Variable {
+        &self.variables[vr as usize]
+    }
+
+    /// The outputs (ModelStructure Outputs / Output), in value-reference order.
+    pub fn outputs(&self) -> impl Iterator<Item = &'static Variable> {
+        self.variables.iter().filter(|v| v.causality == Causality::Output)
+    }
+
+    /// The initial unknowns (FMI 2.0 2.2.8, FMI 3.0 2.4.8.3): the outputs and the state
+    /// derivatives, all calculated (the states are outputs here), in value-reference order.
+    pub fn initial_unknowns(&self) -> impl Iterator<Item = &'static Variable> {
+        self.variables.iter().filter(|v| Self::is_initial_unknown(v))
+    }
+
+    pub fn is_initial_unknown(v: &Variable) -> bool {
+        v.causality == Causality::Output || v.derivative_of.is_some()
+    }
+
+    /// The runtime dependencies of an output or a state derivative (ModelStructure Outputs /
+    /// Derivatives, fmi3GetVariableDependencies after initialisation): value references, sorted,
+    /// each once.
+    pub fn runtime_dependencies(&self, v: &Variable) -> Vec<u32> {
+        sorted_unique(v.depends_on.to_vec())
+    }
+
+    /// The dependencies of an initial unknown (ModelStructure InitialUnknowns,
+    /// fmi3GetVariableDependencies before fmi3ExitInitializationMode): its initial dependencies
+    /// and the inputs among its runtime ones (the states are calculated then, so they are no
+    /// knowns), sorted, each once.
+    pub fn initial_dependencies(&self, v: &Variable) -> Vec<u32> {
+        let is_input = |vr: &u32| self.variable(*vr).causality == Causality::Input;
+        let inputs = v.depends_on.iter().copied().filter(is_input);
+        sorted_unique(v.initial_depends_on.iter().copied().chain(inputs).collect())
+    }
+}
+
+fn sorted_unique(mut vrs: Vec<u32>) -> Vec<u32> {
+    vrs.sort_unstable();
+    vrs.dedup();
+    vrs
 }
 
 /// SI decomposition of the units our variables use, for `<UnitDefinitions>`.
@@ -167,11 +218,13 @@ pub const UNITS: &[(&str, [i32; 4])] = &[
     ("kg.m2", [1, 2, 0, 0]),
 ];
 
-/// Declares a model's variables once: `Var` (value references) and `VARIABLES`.
+/// Declares a model's variables once: `Var` (value references), `vr` (the same as `u32`
+/// constants, for the rows to name each other: a misspelt name does not compile) and `VARIABLES`.
 ///
 /// ```ignore
 /// declare_variables! {
 ///     u: Real, Input, Continuous => .unit("N.m").start(0.0).description("motor torque");
+///     q: Real, Output, Continuous => .unit("rad").depends_on(&[vr::q]).initial_depends_on(&[vr::q0]);
 /// }
 /// ```
 #[macro_export]
@@ -187,6 +240,12 @@ macro_rules! declare_variables {
         impl Var {
             /// Index of this variable in the values array and in `VARIABLES`.
             pub const fn index(self) -> usize { self as usize }
+        }
+
+        /// Value references as `u32`, named as the variables.
+        #[allow(non_upper_case_globals, dead_code)]
+        pub mod vr {
+            $( pub const $name: u32 = super::Var::$name as u32; )*
         }
 
         pub const VARIABLES: &[$crate::variables::Variable] = &[ $(

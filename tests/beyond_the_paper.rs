@@ -3,19 +3,13 @@
 
 mod common;
 
+use common::case;
+
 use common::closed_loop::{simulate, Run};
 use frictionfmu::control::{ControllerParams, FrictionController};
-use frictionfmu::lugre::LuGreParams;
 use frictionfmu::plant::BallScrew;
 
 use common::closed_loop::NONE;
-
-fn case(n: u8) -> BallScrew {
-    match n {
-        1 => BallScrew::PAPER,
-        _ => BallScrew { friction: LuGreParams::PAPER.doubled(), ..BallScrew::PAPER },
-    }
-}
 
 fn run(plant: &BallScrew, params: ControllerParams, duration: f64) -> Run {
     let mut ctrl = FrictionController::new(params).unwrap();

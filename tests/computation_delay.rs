@@ -5,11 +5,12 @@
 
 mod common;
 
+use common::case;
+
 use common::closed_loop::{simulate as run_loop, Run};
 use frictionfmu::control::delayed::ComputationDelay;
 use frictionfmu::control::prediction::ShaftPredictor;
 use frictionfmu::control::{ControllerParams, FrictionController};
-use frictionfmu::lugre::LuGreParams;
 use frictionfmu::plant::BallScrew;
 
 #[derive(Clone, Copy, PartialEq, Debug)]
@@ -63,13 +64,6 @@ fn simulate_model_predicted(plant: &BallScrew, params: ControllerParams, duratio
 
 fn params(mode: i32) -> ControllerParams {
     ControllerParams { mode, ..ControllerParams::default() }
-}
-
-fn case(n: u8) -> BallScrew {
-    match n {
-        1 => BallScrew::PAPER,
-        _ => BallScrew { friction: LuGreParams::PAPER.doubled(), ..BallScrew::PAPER },
-    }
 }
 
 #[test]

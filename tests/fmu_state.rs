@@ -80,15 +80,9 @@ const H: f64 = 0.004;
 type Plant = Instance<LuGreBallScrew>;
 type Controller = Instance<FrictionController>;
 
+/// The plant values of case 2 (frictionfmu::plant::cases).
 fn case2() -> Vec<(u32, f64)> {
-    use lugre_ball_screw::Var;
-    vec![
-        (Var::T_c as u32, 0.176),
-        (Var::T_s as u32, 0.22),
-        (Var::sigma0 as u32, 172.8),
-        (Var::sigma1 as u32, 9.4),
-        (Var::sigma2 as u32, 0.1),
-    ]
+    frictionfmu::plant::cases::plant_values(2).iter().map(|&(var, x)| (var as u32, x)).collect()
 }
 
 /// Gauss-Seidel steps k in [from, to): returns (q, u) at each step.

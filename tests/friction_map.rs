@@ -13,19 +13,14 @@
 
 mod common;
 
+use common::case;
+
 use std::time::Instant;
 
 use common::closed_loop::{simulate, Run, NONE};
 use frictionfmu::control::{ControllerParams, FrictionController};
-use frictionfmu::lugre::LuGreParams;
+use frictionfmu::plant::lugre::LuGreParams;
 use frictionfmu::plant::BallScrew;
-
-fn case(n: u8) -> BallScrew {
-    match n {
-        1 => BallScrew::PAPER,
-        _ => BallScrew { friction: LuGreParams::PAPER.doubled(), ..BallScrew::PAPER },
-    }
-}
 
 struct Traces {
     run: Run,

@@ -7,10 +7,11 @@
 
 mod common;
 
+use common::dopri5::Dopri5;
 use common::{forced_plant_jacobian, Integrator};
-use frictionfmu::dopri5_ros4::Dopri5Ros4;
-use frictionfmu::integrator::{Dopri5, OdeJacobian, OdeSystem};
-use frictionfmu::lugre::LuGreParams;
+use frictionfmu::integrate::dopri5_ros4::Dopri5Ros4;
+use frictionfmu::integrate::{OdeJacobian, OdeSystem};
+use frictionfmu::plant::lugre::LuGreParams;
 use frictionfmu::plant::BallScrew;
 use nalgebra::SMatrix;
 

@@ -20,7 +20,7 @@ use frictionfmu::fmi3::functions as f3;
 use frictionfmu::fmi3::model_exchange as me3;
 use frictionfmu::fmi3::types::*;
 use frictionfmu::instance::model_exchange::{DirectionalArrays, StateVector};
-use frictionfmu::lugre::LuGreParams;
+use frictionfmu::plant::lugre::LuGreParams;
 use frictionfmu::model::{ContinuousModel, Model, Warn};
 use frictionfmu::models::lugre_ball_screw::{Var, VARIABLES};
 use frictionfmu::models::LuGreBallScrew;

@@ -5,9 +5,10 @@
 
 mod common;
 
+use common::dopri5::Dopri5;
 use common::{forced_plant_jacobian, rk4_advance, Integrator};
-use frictionfmu::dopri5_ros4::Dopri5Ros4;
-use frictionfmu::integrator::{Dopri5, OdeJacobian, OdeSystem, StepStats};
+use frictionfmu::integrate::dopri5_ros4::Dopri5Ros4;
+use frictionfmu::integrate::{OdeJacobian, OdeSystem, StepStats};
 use frictionfmu::plant::{BallScrew, DrivenShaft};
 use nalgebra::SMatrix;
 use std::f64::consts::PI;
@@ -270,7 +271,7 @@ impl OdeJacobian<4> for CanudasMass {
 }
 
 pub fn canudas_de_wit() -> BallScrew {
-    use frictionfmu::lugre::LuGreParams;
+    use frictionfmu::plant::lugre::LuGreParams;
     BallScrew {
         inertia: 1.0,
         friction: LuGreParams {

@@ -12,18 +12,14 @@
 
 mod common;
 
+use common::case;
+
 use common::closed_loop::{simulate, Run};
 use frictionfmu::control::rfnn::Rfnn;
 use frictionfmu::control::{ControllerParams, FrictionController};
-use frictionfmu::lugre::LuGreParams;
-use frictionfmu::plant::BallScrew;
 
 use common::closed_loop::NONE;
 const DURATION: f64 = 60.0;
-
-fn case2() -> BallScrew {
-    BallScrew { friction: LuGreParams::PAPER.doubled(), ..BallScrew::PAPER }
-}
 
 /// The learning setting of the module documentation.
 pub fn learning() -> ControllerParams {
@@ -43,7 +39,7 @@ pub fn learning() -> ControllerParams {
 fn run(params: ControllerParams) -> (Run, Rfnn, Rfnn) {
     let mut ctrl = FrictionController::new(params).unwrap();
     let initial = *ctrl.rfnn();
-    let r = simulate(&case2(), params.sample_period, DURATION, |s| {
+    let r = simulate(&case(2), params.sample_period, DURATION, |s| {
         let out = ctrl.advance_sample(s.t, s.state[0], s.state[1], &NONE).unwrap();
         (out.u, out)
     });

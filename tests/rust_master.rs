@@ -36,14 +36,6 @@ const STEP: f64 = 0.004;
 const MODES: [(i32, &str); 3] = [(0, "SMC"), (1, "SOB"), (2, "SOB+RFNR")];
 const PLANT_OUTPUTS: [&str; 5] = ["q", "qdot", "z", "T_f", "q_meas"];
 const CONTROLLER_OUTPUTS: [&str; 8] = ["u", "q_d", "e", "s", "z_hat", "T_z_hat", "T_d_hat", "U_hat"];
-/// Plant defaults of the parameters that case 2 doubles (INTERFACE.md).
-const CASE2_DOUBLED: [(&str, f64); 5] = [
-    ("T_c", 0.088),
-    ("T_s", 0.11),
-    ("sigma0", 86.4),
-    ("sigma1", 4.7),
-    ("sigma2", 0.05),
-];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -341,7 +333,11 @@ impl Run {
 fn closed_loop_over<S: Cosim>(mode: i32, case: u8, stop: f64, step: f64) -> Run {
     let plant_values: Vec<(&str, Value)> = match case {
         1 => vec![],
-        2 => CASE2_DOUBLED.iter().map(|&(k, v)| (k, Value::Real(2.0 * v))).collect(),
+        // The plant values of case 2 as the library declares them (frictionfmu::plant::cases).
+        2 => frictionfmu::plant::cases::plant_values(2)
+            .iter()
+            .map(|&(var, x)| (frictionfmu::models::lugre_ball_screw::VARIABLES[var.index()].name, Value::Real(x)))
+            .collect(),
         _ => panic!("case must be 1 or 2"),
     };
     let mut plant = S::create("LuGreBallScrew", "plant", &plant_values, stop);

@@ -15,21 +15,14 @@
 
 mod common;
 
+use common::case;
+
 use common::closed_loop::{simulate, Run};
 use frictionfmu::control::{ControllerParams, FrictionController};
-use frictionfmu::lugre::LuGreParams;
-use frictionfmu::plant::BallScrew;
 use std::f64::consts::TAU;
 
 use common::closed_loop::NONE;
 const DURATION: f64 = 40.0;
-
-fn case(n: u8) -> BallScrew {
-    match n {
-        1 => BallScrew::PAPER,
-        _ => BallScrew { friction: LuGreParams::PAPER.doubled(), ..BallScrew::PAPER },
-    }
-}
 
 /// The plant FMU's encoder reading (0 counts: q itself).
 fn encoder(q: f64, counts: u32) -> f64 {

@@ -1,6 +1,10 @@
 //! Shared by the benchmarks: an allocation-counting allocator and a report.
 #![allow(dead_code)] // each bench uses part of it
 
+/// The tests' plain DOPRI5 (not part of the library), the reference the benchmarks compare with.
+#[path = "../../tests/common/dopri5.rs"]
+pub mod dopri5;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 

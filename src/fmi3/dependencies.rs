@@ -1,7 +1,9 @@
 //! fmi3GetNumberOfVariableDependencies / fmi3GetVariableDependencies (section 2.2.10): the
-//! dependencies that ModelStructure declares, from the same variable table. Before
-//! fmi3ExitInitializationMode they are the InitialUnknown ones, afterwards the Output ones.
-//! Inputs, parameters and time depend on nothing.
+//! dependencies that ModelStructure declares, from the same functions of the variable table
+//! ([`ModelInfo::initial_dependencies`](crate::variables::ModelInfo::initial_dependencies),
+//! [`ModelInfo::runtime_dependencies`](crate::variables::ModelInfo::runtime_dependencies)).
+//! Before fmi3ExitInitializationMode they are the InitialUnknown ones, afterwards the Output and
+//! ContinuousStateDerivative ones. Inputs, parameters and time depend on nothing.
 
 use super::functions::{call, Instance};
 use super::state;
@@ -10,24 +12,21 @@ use crate::instance::handle::slice_mut;
 use crate::instance::phase::Phase;
 use crate::instance::status::Status;
 use crate::model::Model;
-use crate::variables::Causality;
+use crate::variables::ModelInfo;
 
 /// The value references `dependent` depends on now, sorted; None if it does not exist.
 fn dependencies<M: Model>(instance: &Instance<M>, dependent: u32) -> Option<Vec<u32>> {
-    let variables = M::INFO.variables;
+    let info = &M::INFO;
     if instance.core.time_value_reference() == Some(dependent) {
         return Some(Vec::new());
     }
-    let v = variables.get(dependent as usize)?;
-    if v.causality != Causality::Output {
+    let v = info.variables.get(dependent as usize)?;
+    if !ModelInfo::is_initial_unknown(v) {
+        // Neither an output nor a state derivative: a known.
         return Some(Vec::new());
     }
     let initial = matches!(instance.core.phase(), Phase::Instantiated | Phase::Initialization);
-    let names = v.depends_on.iter().chain(if initial { v.initial_depends_on } else { &[] });
-    let mut vrs: Vec<u32> = names.filter_map(|n| variables.iter().find(|x| x.name == *n)).map(|x| x.value_reference).collect();
-    vrs.sort_unstable();
-    vrs.dedup();
-    Some(vrs)
+    Some(if initial { info.initial_dependencies(v) } else { info.runtime_dependencies(v) })
 }
 
 fn unknown(instance: &Instance<impl Model>, function: &str, vr: u32) -> Status {

@@ -4,7 +4,7 @@
 /// names sigma0, sigma1, sigma2, T_c, T_s, qdot_s, stribeck_exponent (both FMUs do).
 macro_rules! lugre_params_from {
     ($values:expr, $var:ident) => {
-        $crate::lugre::LuGreParams {
+        $crate::plant::lugre::LuGreParams {
             stiffness: $values[$var::sigma0.index()],
             damping: $values[$var::sigma1.index()],
             viscous: $values[$var::sigma2.index()],

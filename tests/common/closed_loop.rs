@@ -1,13 +1,14 @@
 #![allow(dead_code)]
-//! The closed loop of the integration tests without FMI: the plant integrated by the plant FMU's
-//! own integrator (DOPRI5 at tolerance 1e-10) under a torque held over each sample, and a
-//! controller given as a closure that returns the torque for the sample.
+//! The closed loop of the integration tests without FMI: the plant integrated by the tests' plain
+//! DOPRI5 ([`Dopri5`], tests/common/dopri5.rs, at tolerance 1e-10; not the FMU's Dopri5Ros4,
+//! which switches to ROS4 where the bristles are stiff) under a torque held over each sample, and
+//! a controller given as a closure that returns the torque for the sample.
 
 use frictionfmu::control::{paper_reference, ControlOutput, ReferenceSample};
 
 /// No external reference: the controllers of these tests follow the paper profile.
 pub const NONE: ReferenceSample = ReferenceSample { position: 0.0, velocity: 0.0, acceleration: 0.0 };
-use frictionfmu::integrator::Dopri5;
+use super::dopri5::Dopri5;
 use frictionfmu::plant::BallScrew;
 
 /// What the controller sees at sample k: the time and the plant state now and one sample ago.

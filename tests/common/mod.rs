@@ -1,10 +1,12 @@
-//! Independent reference integrator for the tests: classic fixed-step RK4 (no step control,
-//! nothing shared with `Dopri5`).
+//! Shared by the integration tests: the independent reference integrator, classic fixed-step
+//! RK4 (no step control, nothing shared with `Dopri5`); the test-only [`dopri5::Dopri5`]; the
+//! closed loop without FMI ([`closed_loop`]).
 #![allow(dead_code)]
 
 pub mod closed_loop;
+pub mod dopri5;
 
-use frictionfmu::integrator::OdeSystem;
+use frictionfmu::integrate::OdeSystem;
 
 /// One classic RK4 step of length `h`.
 pub fn rk4_step<const N: usize, S: OdeSystem<N>>(system: &S, x: &mut [f64; N], h: f64) {
@@ -37,9 +39,15 @@ pub fn rk4_advance<const N: usize, S: OdeSystem<N>>(
     }
 }
 
-use frictionfmu::dopri5_ros4::Dopri5Ros4;
-use frictionfmu::integrator::{Dopri5, IntegrationError, OdeJacobian, StepStats};
+use frictionfmu::integrate::dopri5_ros4::Dopri5Ros4;
+use dopri5::Dopri5;
+use frictionfmu::integrate::{IntegrationError, OdeJacobian, StepStats};
 use frictionfmu::plant::BallScrew;
+
+/// The plant of case `n` of the study (1 or 2), as the library declares it.
+pub fn case(n: u8) -> BallScrew {
+    frictionfmu::plant::cases::plant(n)
+}
 use nalgebra::SMatrix;
 
 /// The integrators under test, behind one interface so that each check runs with both.

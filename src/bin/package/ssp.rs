@@ -13,6 +13,7 @@
 //! Both cases set ctrl.computation_delay = 1, so the loop is the same in Gauss-Seidel and Jacobi
 //! engines (every SSP engine we know steps Jacobi).
 
+use frictionfmu::plant::cases;
 use frictionfmu::variables::{Causality, VarType, Variable, UNITS};
 
 const SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
@@ -31,9 +32,6 @@ pub struct Component {
 const CONNECTIONS: [(&str, &str, &str, &str); 3] =
     [("plant", "q", "ctrl", "q"), ("plant", "qdot", "ctrl", "qdot"), ("ctrl", "u", "plant", "u")];
 
-/// The plant parameters the cases set: case 1 at their start values, case 2 doubled (the paper's
-/// friction mismatch; the controller keeps the nominal ones).
-const CASE_FRICTION: [&str; 5] = ["T_c", "T_s", "sigma0", "sigma1", "sigma2"];
 
 fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
@@ -42,10 +40,6 @@ fn escape(text: &str) -> String {
 /// Shortest decimal that reads back as `x` (Rust's `{:?}` for f64).
 fn number(x: f64) -> String {
     format!("{x:?}")
-}
-
-fn start(variables: &[Variable], name: &str) -> f64 {
-    variables.iter().find(|v| v.name == name).and_then(|v| v.start).unwrap_or_else(|| panic!("no start value of {name}"))
 }
 
 /// One parameter set: (name, type, value) triples.
@@ -68,10 +62,9 @@ fn parameter_set(set_name: &str, parameters: &[(String, VarType, f64)]) -> Strin
 fn case_parameters(case: u8, component: &Component) -> Vec<(String, VarType, f64)> {
     let v = component.variables;
     match component.name {
-        "plant" => {
-            let factor = if case == 2 { 2.0 } else { 1.0 };
-            CASE_FRICTION.iter().map(|n| (n.to_string(), VarType::Real, factor * start(v, n))).collect()
-        }
+        // The plant parameters the cases set (frictionfmu::plant::cases): case 1 at their start
+        // values, case 2 scaled (the paper's friction mismatch; the controller keeps the nominal ones).
+        "plant" => cases::plant_values(case).iter().map(|&(var, x)| (v[var.index()].name.to_string(), VarType::Real, x)).collect(),
         _ => vec![("computation_delay".to_string(), VarType::Integer, 1.0)],
     }
 }

@@ -3,17 +3,20 @@
 
 use crate::variables::ModelInfo;
 
+// The rows name each other through `vr`, which the declaration below generates.
+
 /// Every input: the law is evaluated from the measurement and the reference at a sample instant.
-const ALL_INPUTS: &[&str] = &["q", "qdot", "q_ref", "qdot_ref", "qddot_ref"];
+const ALL_INPUTS: &[u32] = &[vr::q, vr::qdot, vr::q_ref, vr::qdot_ref, vr::qddot_ref];
 /// What e, edot and s are made of (the reference acceleration enters u only).
-const TRACKING_INPUTS: &[&str] = &["q", "qdot", "q_ref", "qdot_ref"];
+const TRACKING_INPUTS: &[u32] = &[vr::q, vr::qdot, vr::q_ref, vr::qdot_ref];
 /// Parameters of the friction estimate Phi(qdot)*z_hat at the first instant.
-const OBSERVER_PARAMETERS: &[&str] =
-    &["reference", "J", "sigma0", "sigma1", "T_c", "T_s", "qdot_s", "stribeck_exponent", "c1", "k1"];
+const OBSERVER_PARAMETERS: &[u32] =
+    &[vr::reference, vr::J, vr::sigma0, vr::sigma1, vr::T_c, vr::T_s, vr::qdot_s, vr::stribeck_exponent, vr::c1, vr::k1];
 /// Parameters the first command depends on (the integral of e, w and U_hat start at 0).
-const LAW_PARAMETERS: &[&str] = &[
-    "mode", "reference", "J", "sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent",
-    "c1", "c2", "beta", "k1", "u_max", "rfnn_e_scale", "rfnn_edot_scale", "rfnn_seed",
+const LAW_PARAMETERS: &[u32] = &[
+    vr::mode, vr::reference, vr::J, vr::sigma0, vr::sigma1, vr::sigma2, vr::T_c, vr::T_s, vr::qdot_s,
+    vr::stribeck_exponent, vr::c1, vr::c2, vr::beta, vr::k1, vr::u_max, vr::rfnn_e_scale,
+    vr::rfnn_edot_scale, vr::rfnn_seed,
 ];
 
 crate::declare_variables! {
@@ -29,19 +32,19 @@ crate::declare_variables! {
         .description("External reference acceleration, used when reference = 0");
     u: Real, Output, Discrete => .unit("N.m").depends_on(ALL_INPUTS).initial_depends_on(LAW_PARAMETERS)
         .description("Torque command, saturated to +-u_max; computed at each sample instant and held in between");
-    q_d: Real, Output, Discrete => .unit("rad").depends_on(&["q_ref"]).initial_depends_on(&["reference"])
+    q_d: Real, Output, Discrete => .unit("rad").depends_on(&[vr::q_ref]).initial_depends_on(&[vr::reference])
         .description("Reference position in use");
-    e: Real, Output, Discrete => .unit("rad").depends_on(&["q", "q_ref"]).initial_depends_on(&["reference"])
+    e: Real, Output, Discrete => .unit("rad").depends_on(&[vr::q, vr::q_ref]).initial_depends_on(&[vr::reference])
         .description("Tracking error q_d - q (eq. 10)");
-    s: Real, Output, Discrete => .unit("rad/s").depends_on(TRACKING_INPUTS).initial_depends_on(&["reference", "c1"])
+    s: Real, Output, Discrete => .unit("rad/s").depends_on(TRACKING_INPUTS).initial_depends_on(&[vr::reference, vr::c1])
         .description("Sliding variable edot + c1*e + c2*integral(e) (eq. 9)");
-    z_hat: Real, Output, Discrete => .unit("rad").depends_on(TRACKING_INPUTS).initial_depends_on(&["reference", "J", "sigma1", "k1", "c1"])
+    z_hat: Real, Output, Discrete => .unit("rad").depends_on(TRACKING_INPUTS).initial_depends_on(&[vr::reference, vr::J, vr::sigma1, vr::k1, vr::c1])
         .description("Observer estimate of the bristle deflection z (eqs. 37-38)");
     T_z_hat: Real, Output, Discrete => .unit("N.m").depends_on(TRACKING_INPUTS)
         .initial_depends_on(OBSERVER_PARAMETERS)
         .description("Estimated friction torque Phi(qdot)*z_hat (eq. 20)");
     T_d_hat: Real, Output, Discrete => .unit("N.m").depends_on(TRACKING_INPUTS)
-        .initial_depends_on(&["mode", "reference", "rfnn_e_scale", "rfnn_edot_scale", "rfnn_seed"])
+        .initial_depends_on(&[vr::mode, vr::reference, vr::rfnn_e_scale, vr::rfnn_edot_scale, vr::rfnn_seed])
         .description("RFNN estimate of the lumped friction uncertainty (eqs. 21-28)");
     U_hat: Real, Output, Discrete => .unit("N.m")
         .description("Adaptive estimate of the RFNN approximation error (eq. 41); modes 2 and 5");
@@ -113,13 +116,13 @@ crate::declare_variables! {
         .description("Mode 5: leakage of the friction map's nodes, and of its scale below the first node's speed (>= 0)");
     T_dob: Real, Output, Discrete => .unit("N.m").depends_on(TRACKING_INPUTS)
         .description("Mode 3: disturbance observer estimate of every torque the nominal rigid body misses");
-    T_map: Real, Output, Discrete => .unit("N.m").depends_on(&["qdot_ref", "qddot_ref"])
+    T_map: Real, Output, Discrete => .unit("N.m").depends_on(&[vr::qdot_ref, vr::qddot_ref])
         .description("Mode 5: learned friction map F_dir(qdot_d) + theta*T_nom, T_nom the nominal LuGre friction along the desired motion");
     velocity_source: Integer, Parameter, Fixed => .start(0.0).min(0.0).max(2.0)
         .description("Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the mode's friction estimate, corrected by the q input. With 1 and 2 the qdot input is ignored");
     velocity_observer_bandwidth: Real, Parameter, Fixed => .unit("rad/s").start(50.0)
         .description("velocity_source = 2: the observer's triple pole (> 0)");
-    qdot_hat: Real, Output, Discrete => .unit("rad/s").depends_on(&["q", "qdot"])
+    qdot_hat: Real, Output, Discrete => .unit("rad/s").depends_on(&[vr::q, vr::qdot])
         .description("Velocity the law used: the qdot input (velocity_source = 0) or its estimate");
 }
 
@@ -132,10 +135,5 @@ pub const INFO: ModelInfo = ModelInfo {
 };
 
 /// The controller's interface on a model that does nothing: the floor of a master's call overhead.
-pub const INERT_INFO: ModelInfo = ModelInfo {
-    model_identifier: "InertController",
-    model_name: "InertController",
-    description: "FrictionController's variables on a model that computes nothing (benchmark floor)",
-    variables: VARIABLES,
-    model_exchange: false,
-};
+pub const INERT_INFO: ModelInfo =
+    INFO.inert("InertController", "FrictionController's variables on a model that computes nothing (benchmark floor)");

@@ -4,9 +4,9 @@ mod variables;
 
 pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
 
-use crate::dopri5_ros4::Dopri5Ros4;
-use crate::integrator::{IntegrationError, StepMemory};
-use crate::lugre::LuGreParams;
+use crate::integrate::dopri5_ros4::Dopri5Ros4;
+use crate::integrate::{IntegrationError, StepMemory};
+use crate::plant::lugre::LuGreParams;
 use crate::model::{ContinuousModel, Model, StepError, Warn};
 use crate::plant::{BallScrew, DrivenShaft, ShaftState};
 
@@ -38,6 +38,11 @@ fn check_dynamics(plant: &BallScrew, state: &ShaftState) -> Result<(), &'static 
 /// u + T_load: the inputs enter the dynamics only as their sum.
 fn applied_torque(values: &[f64]) -> f64 {
     values[Var::u.index()] + values[Var::T_load.index()]
+}
+
+/// The plant from a values array: J and the LuGre parameters (unchecked).
+pub fn plant_from(values: &[f64]) -> BallScrew {
+    BallScrew { inertia: values[Var::J.index()], friction: lugre_params_from!(values, Var) }
 }
 
 impl LuGreBallScrew {

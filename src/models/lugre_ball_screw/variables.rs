@@ -3,21 +3,23 @@
 
 use crate::variables::ModelInfo;
 
+// The rows name each other through `vr`, which the declaration below generates.
+
 crate::declare_variables! {
     u: Real, Input, Continuous => .unit("N.m").start(0.0)
         .description("Motor torque on the screw shaft");
     T_load: Real, Input, Continuous => .unit("N.m").start(0.0)
         .description("External torque, adds to u");
-    q: Real, Output, Continuous => .unit("rad").depends_on(&["q"]).initial_depends_on(&["q0"])
+    q: Real, Output, Continuous => .unit("rad").depends_on(&[vr::q]).initial_depends_on(&[vr::q0])
         .description("Shaft position");
-    qdot: Real, Output, Continuous => .unit("rad/s").derivative_of("q").depends_on(&["qdot"]).initial_depends_on(&["qdot0"])
+    qdot: Real, Output, Continuous => .unit("rad/s").derivative_of(vr::q).depends_on(&[vr::qdot]).initial_depends_on(&[vr::qdot0])
         .description("Shaft velocity; also der(q), the first state derivative of Model Exchange");
-    z: Real, Output, Continuous => .unit("rad").depends_on(&["z"]).initial_depends_on(&["z0"])
+    z: Real, Output, Continuous => .unit("rad").depends_on(&[vr::z]).initial_depends_on(&[vr::z0])
         .description("LuGre bristle deflection, the hidden friction state (eq. 2)");
-    T_f: Real, Output, Continuous => .unit("N.m").depends_on(&["qdot", "z"])
-        .initial_depends_on(&["sigma0", "sigma1", "T_c", "T_s", "qdot_s", "stribeck_exponent", "qdot0", "z0"])
+    T_f: Real, Output, Continuous => .unit("N.m").depends_on(&[vr::qdot, vr::z])
+        .initial_depends_on(&[vr::sigma0, vr::sigma1, vr::T_c, vr::T_s, vr::qdot_s, vr::stribeck_exponent, vr::qdot0, vr::z0])
         .description("LuGre friction torque sigma0*z + sigma1*zdot (eq. 5; viscous part excluded)");
-    q_meas: Real, Output, Continuous => .unit("rad").depends_on(&["q"]).initial_depends_on(&["q0", "encoder_counts"])
+    q_meas: Real, Output, Continuous => .unit("rad").depends_on(&[vr::q]).initial_depends_on(&[vr::q0, vr::encoder_counts])
         .description("Encoder reading: q quantised to 2*pi/encoder_counts; equals q when encoder_counts = 0");
     J: Real, Parameter, Fixed => .unit("kg.m2").start(0.246)
         .description("Inertia of the shaft (> 0)");
@@ -46,11 +48,11 @@ crate::declare_variables! {
     integrator_tolerance: Real, Parameter, Fixed => .unit("1").start(1e-10)
         .description("Local error tolerance of the adaptive integrator (Dormand-Prince 5(4), switching to the L-stable Rosenbrock ROS4 where the bristles are stiff), relative to the state scale (0 < tol <= 1e-3); not in the contract v1");
     // Appended after the contract's variables, so that their value references stay as they were.
-    qddot: Real, Local, Continuous => .unit("rad/s2").derivative_of("qdot").depends_on(&["u", "T_load", "qdot", "z"])
-        .initial_depends_on(&["J", "sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent", "qdot0", "z0"])
+    qddot: Real, Local, Continuous => .unit("rad/s2").derivative_of(vr::qdot).depends_on(&[vr::u, vr::T_load, vr::qdot, vr::z])
+        .initial_depends_on(&[vr::J, vr::sigma0, vr::sigma1, vr::sigma2, vr::T_c, vr::T_s, vr::qdot_s, vr::stribeck_exponent, vr::qdot0, vr::z0])
         .description("Shaft acceleration der(qdot) (eq. 1), a state derivative of Model Exchange");
-    zdot: Real, Local, Continuous => .unit("rad/s").derivative_of("z").depends_on(&["qdot", "z"])
-        .initial_depends_on(&["T_c", "T_s", "qdot_s", "stribeck_exponent", "qdot0", "z0"])
+    zdot: Real, Local, Continuous => .unit("rad/s").derivative_of(vr::z).depends_on(&[vr::qdot, vr::z])
+        .initial_depends_on(&[vr::T_c, vr::T_s, vr::qdot_s, vr::stribeck_exponent, vr::qdot0, vr::z0])
         .description("Bristle deflection rate der(z) (eq. 2), a state derivative of Model Exchange");
 }
 
@@ -63,10 +65,5 @@ pub const INFO: ModelInfo = ModelInfo {
 };
 
 /// The plant's interface on a model that does nothing: the floor of a master's call overhead.
-pub const INERT_INFO: ModelInfo = ModelInfo {
-    model_identifier: "InertPlant",
-    model_name: "InertPlant",
-    description: "LuGreBallScrew's variables on a model that computes nothing (benchmark floor)",
-    variables: VARIABLES,
-    model_exchange: false,
-};
+pub const INERT_INFO: ModelInfo =
+    INFO.inert("InertPlant", "LuGreBallScrew's variables on a model that computes nothing (benchmark floor)");

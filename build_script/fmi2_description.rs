@@ -52,8 +52,9 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
                 .write_empty()?;
             write_units(w, info, &[])?;
             write_log_categories_and_experiment(w)?;
-            // ModelStructure and `derivative` refer to variables by their 1-based index in ModelVariables.
-            let index = |position: usize| position + 1;
+            // ModelStructure and `derivative` refer to variables by their 1-based index in
+            // ModelVariables, which lists them in value-reference order.
+            let index = |vr: u32| vr + 1;
             w.create_element("ModelVariables").write_inner_content(|w| {
                 for (i, v) in info.variables.iter().enumerate() {
                     w.write_event(Event::Comment(BytesText::new(&format!(" index {} ", i + 1))))?;
@@ -65,7 +66,7 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
                             VarType::Integer => "Integer",
                         };
                         let mut values = value_attributes(v);
-                        values.extend(derivative_attribute(info, v, index));
+                        values.extend(derivative_attribute(v, index));
                         let attrs = values.iter().map(|(k, x)| (*k, x.as_str()));
                         w.create_element(type_name).with_attributes(attrs).write_empty()?;
                         Ok(())
@@ -76,20 +77,14 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
             // Section 2.2.8: Outputs, Derivatives (their order is the order of the state vector),
             // InitialUnknowns.
             w.create_element("ModelStructure").write_inner_content(|w| {
-                let lists = [
-                    ("Outputs", outputs(info), false),
-                    ("Derivatives", state_derivatives(info), false),
-                    ("InitialUnknowns", initial_unknowns(info), true),
-                ];
-                for (element, unknowns, initial) in lists {
+                for (element, _, unknowns) in model_structure(info) {
                     if unknowns.is_empty() {
                         continue;
                     }
                     w.create_element(element).write_inner_content(|w| {
-                        for (i, v) in &unknowns {
-                            let at = index(*i).to_string();
-                            let names = if initial { initial_dependencies(info, v) } else { v.depends_on.to_vec() };
-                            let deps = dependency_list(info, &names, index);
+                        for (v, dependencies) in &unknowns {
+                            let at = index(v.value_reference).to_string();
+                            let deps = dependency_list(dependencies, index);
                             w.create_element("Unknown")
                                 .with_attributes([("index", at.as_str()), ("dependencies", deps.as_str())])
                                 .write_empty()?;

@@ -28,8 +28,11 @@
 
 use nalgebra::SMatrix;
 
-use crate::integrator::{all_finite, dopri5_step, starting_step, CallProgress, IntegrationError, OdeJacobian, StepMemory, StepStats};
-use crate::rosenbrock::ros4_step;
+use super::call_progress::CallProgress;
+use super::dormand_prince::{dopri5_step, starting_step};
+use super::rosenbrock::ros4_step;
+use super::{IntegrationError, OdeJacobian, StepMemory, StepStats};
+use crate::finite::all_finite;
 
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
@@ -78,7 +81,7 @@ enum Trial<const N: usize> {
 impl<const N: usize> Dopri5Ros4<N> {
     /// `tolerance`: local error tolerance; the error of component i is measured against
     /// `tolerance*(scale[i] + |x_i|)` (max over the components, |x_i| the larger of the values at
-    /// the start and the end of the sub-step), as for [`Dopri5`](crate::integrator::Dopri5).
+    /// the start and the end of the sub-step), as for the tests' `Dopri5`.
     ///
     /// Panics unless `tolerance` is finite and > 0 and every `scale[i]` is finite and > 0.
     pub fn new(tolerance: f64, scale: [f64; N]) -> Self {
@@ -407,7 +410,7 @@ fn check_scale<const N: usize>(scale: &[f64; N]) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::OdeSystem;
+    use crate::integrate::OdeSystem;
 
     /// x' = A*(x - x_eq).
     struct Linear2 {

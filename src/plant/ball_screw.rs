@@ -1,8 +1,8 @@
 //! Ball-screw shaft dynamics with LuGre friction, eqs. 1-5 of the paper:
 //! `J*qddot + sigma2*qdot + T_f = u + T_load`, `zdot = qdot - |qdot|/g(qdot)*z`.
 
-use crate::integrator::{OdeJacobian, OdeSystem};
-use crate::lugre::LuGreParams;
+use crate::integrate::{OdeJacobian, OdeSystem};
+use crate::plant::lugre::LuGreParams;
 use nalgebra::{Matrix3, Vector3};
 
 /// State of the shaft: position q (rad), velocity qdot (rad/s), bristle deflection z (rad).
@@ -88,7 +88,7 @@ impl BallScrew {
         (dx, jacobian)
     }
 
-    /// Absolute error scale for [`Dopri5`](crate::integrator::Dopri5) on [q, qdot, z]; the error of
+    /// Absolute error scale for the integrators ([`Dopri5Ros4`](crate::integrate::dopri5_ros4::Dopri5Ros4)) on [q, qdot, z]; the error of
     /// component i is held below `tolerance*(scale[i] + |x_i|)`.
     ///
     /// `[1 rad, qdot_s, T_s/sigma0]`: q relative to its size (|q| <~ 1 rad on the paper's
@@ -282,7 +282,7 @@ mod tests {
     /// trip) give the same states bit for bit, through stick, slip, reversals and a stiff runaway.
     #[test]
     fn the_carried_stage_is_the_fresh_derivative_bit_for_bit() {
-        use crate::dopri5_ros4::Dopri5Ros4;
+        use crate::integrate::dopri5_ros4::Dopri5Ros4;
         let plant = BallScrew::PAPER;
         let mut carried = Dopri5Ros4::new(1e-10, plant.state_scale());
         let mut fresh = carried.clone();

@@ -21,7 +21,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::integrator::{OdeSystem, StepStats};
+use super::{OdeSystem, StepStats};
 
 const GAMMA: f64 = 0.572_82;
 const A21: f64 = 2.0;
@@ -100,7 +100,7 @@ use crate::finite::all_finite;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::OdeJacobian;
+    use crate::integrate::OdeJacobian;
 
     /// x' = A*x.
     struct Linear2([[f64; 2]; 2]);

@@ -43,16 +43,7 @@ impl LuGreParams {
     /// `names` gives the user-facing names in the order stiffness, damping, viscous,
     /// coulomb, stiction, stribeck_velocity, stribeck_exponent.
     pub fn validate(&self, names: [&str; 7]) -> Result<(), String> {
-        let values = [
-            self.stiffness,
-            self.damping,
-            self.viscous,
-            self.coulomb,
-            self.stiction,
-            self.stribeck_velocity,
-            self.stribeck_exponent,
-        ];
-        for (name, value) in names.iter().zip(values) {
+        for (name, value) in names.iter().zip(self.to_array()) {
             if !value.is_finite() {
                 return Err(format!("{name} = {value} is not finite"));
             }
@@ -190,16 +181,20 @@ impl LuGreParams {
         self.stiffness * self.steady_state_deflection(v) + self.viscous * v
     }
 
-    /// Parameters of case 2 of the paper (docs/paper-notes.md 7): torques doubled, g unchanged.
+    /// Parameters of case 2 of the paper ([`cases`](super::cases)): torques doubled, g unchanged.
     pub fn doubled(&self) -> LuGreParams {
-        LuGreParams {
-            stiffness: 2.0 * self.stiffness,
-            damping: 2.0 * self.damping,
-            viscous: 2.0 * self.viscous,
-            coulomb: 2.0 * self.coulomb,
-            stiction: 2.0 * self.stiction,
-            ..*self
-        }
+        super::cases::case2_friction(self)
+    }
+
+    /// The parameters in the order of [`NAMES`](Self::NAMES).
+    pub const fn to_array(&self) -> [f64; 7] {
+        [self.stiffness, self.damping, self.viscous, self.coulomb, self.stiction, self.stribeck_velocity, self.stribeck_exponent]
+    }
+
+    /// The inverse of [`to_array`](Self::to_array).
+    pub const fn from_array(x: [f64; 7]) -> LuGreParams {
+        let [stiffness, damping, viscous, coulomb, stiction, stribeck_velocity, stribeck_exponent] = x;
+        LuGreParams { stiffness, damping, viscous, coulomb, stiction, stribeck_velocity, stribeck_exponent }
     }
 }
 

@@ -58,7 +58,7 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
             write_log_categories_and_experiment(w)?;
             let time_vr = time_value_reference(info).to_string();
             // Section 2.4.8 and `derivative`: variables are referred to by value reference.
-            let vr_of = |position: usize| info.variables[position].value_reference as usize;
+            let vr_of = |vr: u32| vr;
             w.create_element("ModelVariables").write_inner_content(|w| {
                 w.create_element("Float64")
                     .with_attributes([
@@ -74,7 +74,7 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
                     let vr = v.value_reference.to_string();
                     let mut attrs = variable_attributes(v, &vr);
                     let mut values = value_attributes(v);
-                    values.extend(derivative_attribute(info, v, vr_of));
+                    values.extend(derivative_attribute(v, vr_of));
                     attrs.extend(values.iter().map(|(k, x)| (*k, x.as_str())));
                     let type_name = match v.var_type {
                         VarType::Real => "Float64",
@@ -87,16 +87,10 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
             // Section 2.4.8: Output, ContinuousStateDerivative (in the order of the state vector),
             // InitialUnknown.
             w.create_element("ModelStructure").write_inner_content(|w| {
-                let lists = [
-                    ("Output", outputs(info), false),
-                    ("ContinuousStateDerivative", state_derivatives(info), false),
-                    ("InitialUnknown", initial_unknowns(info), true),
-                ];
-                for (element, unknowns, initial) in lists {
-                    for (i, v) in &unknowns {
-                        let vr = vr_of(*i).to_string();
-                        let names = if initial { initial_dependencies(info, v) } else { v.depends_on.to_vec() };
-                        let deps = dependency_list(info, &names, vr_of);
+                for (_, element, unknowns) in model_structure(info) {
+                    for (v, dependencies) in &unknowns {
+                        let vr = v.value_reference.to_string();
+                        let deps = dependency_list(dependencies, vr_of);
                         w.create_element(element)
                             .with_attributes([("valueReference", vr.as_str()), ("dependencies", deps.as_str())])
                             .write_empty()?;
