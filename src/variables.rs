@@ -201,6 +201,21 @@ fn sorted_unique(mut vrs: Vec<u32>) -> Vec<u32> {
     vrs
 }
 
+/// The start values of `variables` in value-reference order, 0 for the calculated ones (outputs
+/// and locals have none); `N` = `variables.len()`.
+pub const fn start_values<const N: usize>(variables: &[Variable]) -> [f64; N] {
+    assert!(variables.len() == N, "one start value per variable");
+    let mut values = [0.0; N];
+    let mut i = 0;
+    while i < N {
+        if let Some(x) = variables[i].start {
+            values[i] = x;
+        }
+        i += 1;
+    }
+    values
+}
+
 /// SI decomposition of the units our variables use, for `<UnitDefinitions>`.
 /// Order of exponents: kg, m, s, rad.
 pub const UNITS: &[(&str, [i32; 4])] = &[
@@ -247,6 +262,11 @@ macro_rules! declare_variables {
         pub mod vr {
             $( pub const $name: u32 = super::Var::$name as u32; )*
         }
+
+        /// The values array at the declared start values (0 for the calculated variables): the
+        /// FMU's defaults, for the typed parameters and the tests.
+        #[allow(dead_code)]
+        pub const START_VALUES: [f64; VARIABLES.len()] = $crate::variables::start_values(VARIABLES);
 
         pub const VARIABLES: &[$crate::variables::Variable] = &[ $(
             $crate::variables::Variable::new(

@@ -35,7 +35,7 @@ use super::observer::{FrictionStateObserver, ObserverInputs};
 use super::reference::{ReferenceSample, ReferenceSource};
 use super::rfnn::{LearningRates, LearningSignal, Rfnn, RfnnConfig, RfnnForward};
 use super::sliding_surface::{integration_allowed, tracking_error, SlidingSurface, TrackingError};
-use super::velocity::{VelocityEstimator, VelocitySource, DEFAULT_VELOCITY_OBSERVER_BANDWIDTH};
+use super::velocity::{VelocityEstimator, VelocitySource};
 use crate::plant::BallScrew;
 
 /// Parameters of the controller; field names follow INTERFACE.md (FrictionController), and
@@ -89,42 +89,13 @@ pub struct ControllerParams {
 }
 
 impl Default for ControllerParams {
+    /// The FrictionController FMU's defaults: its declared start values
+    /// (src/models/friction_controller/variables.rs).
     fn default() -> Self {
-        ControllerParams {
-            mode: 2,
-            reference: 1,
-            sample_period: 0.004,
-            nominal: BallScrew::PAPER,
-            c1: 2.0,
-            c2: 1.0,
-            beta: 60.0,
-            k1: 0.0,
-            eta: 2000.0,
-            u_max: 3.0,
-            rfnn_e_scale: 1e-3,
-            rfnn_edot_scale: 1e-2,
-            rfnn_lr_w: 1e4,
-            rfnn_lr_m: 1.0,
-            rfnn_lr_sigma: 1.0,
-            rfnn_lr_r: 1.0,
-            rfnn_seed: 0,
-            rfnn_learning_signal: LearningSignal::TrackingError,
-            dob_bandwidth: DEFAULT_DOB_BANDWIDTH,
-            pid: DEFAULT_PID,
-            map: DEFAULT_MAP,
-            velocity_source: 0,
-            velocity_observer_bandwidth: DEFAULT_VELOCITY_OBSERVER_BANDWIDTH,
-        }
+        use crate::models::friction_controller::{parameters, START_VALUES};
+        parameters(&START_VALUES).expect("the declared start values are valid parameters")
     }
 }
-
-/// Default of `dob_bandwidth` (rad/s); see the README, "Beyond the paper".
-pub const DEFAULT_DOB_BANDWIDTH: f64 = 200.0;
-/// Defaults of `pid_kp`, `pid_ki`, `pid_kd`: [`PidGains::tuned`] for the paper's nominal model at
-/// the bandwidth whose derivative gain is the SMC's beta = 60, w = 87.74 rad/s, rounded.
-pub const DEFAULT_PID: PidGains = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
-/// Defaults of `map_velocity_range`, `map_rate`, `map_leakage`.
-pub const DEFAULT_MAP: FrictionMapConfig = FrictionMapConfig { velocity_range: 0.075, rate: 50.0, leakage: 2.0 };
 
 impl ControllerParams {
     /// The RFNN learning rates per second (`rfnn_lr_*`).

@@ -31,7 +31,8 @@ pub struct BallScrew {
 }
 
 impl BallScrew {
-    pub const PAPER: BallScrew = BallScrew { inertia: 0.246, friction: LuGreParams::PAPER };
+    /// The paper's plant: the LuGreBallScrew FMU's start values (its variable declaration).
+    pub const PAPER: BallScrew = crate::models::lugre_ball_screw::plant_from(&crate::models::lugre_ball_screw::START_VALUES);
 
     /// Time derivative of [q, qdot, z] under the total applied torque `u + T_load` (eq. 1, 2).
     #[inline]

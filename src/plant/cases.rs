@@ -6,7 +6,7 @@
 
 use super::lugre::LuGreParams;
 use super::BallScrew;
-use crate::models::lugre_ball_screw::{plant_from, Var, VARIABLES};
+use crate::models::lugre_ball_screw::{plant_from, Var, START_VALUES, VARIABLES};
 
 /// The factor of case 2.
 pub const CASE2_FACTOR: f64 = 2.0;
@@ -36,7 +36,7 @@ pub fn plant_values(case: u8) -> [(Var, f64); 5] {
 
 /// The plant of case `case`: the FMU's start values with [`plant_values`] set.
 pub fn plant(case: u8) -> BallScrew {
-    let mut values: Vec<f64> = VARIABLES.iter().map(|v| v.start.unwrap_or(0.0)).collect();
+    let mut values = START_VALUES;
     for (var, x) in plant_values(case) {
         values[var.index()] = x;
     }

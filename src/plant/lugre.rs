@@ -28,16 +28,9 @@ impl LuGreParams {
     /// [`validate`](Self::validate).
     pub const NAMES: [&'static str; 7] = ["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"];
 
-    /// The paper's Table 1, with sigma2 = 0.05 (docs/paper-notes.md 5) and i = 2.
-    pub const PAPER: LuGreParams = LuGreParams {
-        stiffness: 86.4,
-        damping: 4.7,
-        viscous: 0.05,
-        coulomb: 0.088,
-        stiction: 0.11,
-        stribeck_velocity: 0.056,
-        stribeck_exponent: 2.0,
-    };
+    /// The paper's Table 1, with sigma2 = 0.05 (docs/paper-notes.md 5) and i = 2: the
+    /// LuGreBallScrew FMU's start values (its variable declaration).
+    pub const PAPER: LuGreParams = super::BallScrew::PAPER.friction;
 
     /// Checks the ranges the model needs; the message names the parameter and its value.
     /// `names` gives the user-facing names in the order stiffness, damping, viscous,

@@ -14,7 +14,7 @@
 
 mod variables;
 
-pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
+pub use variables::{Var, INERT_INFO, INFO, START_VALUES, VARIABLES};
 
 use crate::control::controller::{ControlOutput, ControllerParams, Evaluation, FrictionController as Controller};
 use crate::control::delayed::ComputationDelay;
@@ -78,7 +78,9 @@ fn integer(name: &str, value: f64) -> Result<i32, String> {
     }
 }
 
-fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
+/// The typed parameters from a values array; at [`START_VALUES`] they are
+/// [`ControllerParams::default`], the FMU's defaults.
+pub fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
     let get = |v: Var| values[v.index()];
     let rfnn_learning_signal = match integer("rfnn_learning_signal", get(Var::rfnn_learning_signal))? {
         0 => LearningSignal::TrackingError,

@@ -2,7 +2,7 @@
 
 mod variables;
 
-pub use variables::{Var, INERT_INFO, INFO, VARIABLES};
+pub use variables::{Var, INERT_INFO, INFO, START_VALUES, VARIABLES};
 
 use crate::integrate::dopri5_ros4::Dopri5Ros4;
 use crate::integrate::{IntegrationError, StepMemory};
@@ -41,7 +41,7 @@ fn applied_torque(values: &[f64]) -> f64 {
 }
 
 /// The plant from a values array: J and the LuGre parameters (unchecked).
-pub fn plant_from(values: &[f64]) -> BallScrew {
+pub const fn plant_from(values: &[f64]) -> BallScrew {
     BallScrew { inertia: values[Var::J.index()], friction: lugre_params_from!(values, Var) }
 }
 
