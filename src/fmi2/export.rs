@@ -132,29 +132,10 @@ macro_rules! export_fmi2 {
             pub extern "C" fn fmi2SetString(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *const Fmi2String) -> Fmi2Status {
                 f::no_variables_of_type::<M>(c, "fmi2SetString", state::SET, nvr)
             }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
-                f::get_fmu_state::<M>(c, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
-                f::set_fmu_state::<M>(c, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
-                f::free_fmu_state::<M>(c, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, state: Fmi2FmuState, size: *mut usize) -> Fmi2Status {
-                f::serialized_fmu_state_size::<M>(c, state, size)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, state: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Fmi2Status {
-                f::serialize_fmu_state::<M>(c, state, bytes, size)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, state: *mut Fmi2FmuState) -> Fmi2Status {
-                f::deserialize_fmu_state::<M>(c, bytes, size, state)
+            $crate::export_fmu_state_functions! {
+                instance: Fmi2Component, state: Fmi2FmuState, byte: Fmi2Byte, status: Fmi2Status;
+                fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate,
+                fmi2SerializedFMUstateSize, fmi2SerializeFMUstate, fmi2DeSerializeFMUstate,
             }
             $($extra)*
             #[no_mangle]

@@ -228,29 +228,10 @@ macro_rules! export_fmi3 {
                 };
                 d::get_variable_dependencies::<M>(instance, dependent, out, n)
             }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetFMUState(instance: Fmi3Instance, state: *mut Fmi3FmuState) -> Fmi3Status {
-                f::get_fmu_state::<M>(instance, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetFMUState(instance: Fmi3Instance, state: Fmi3FmuState) -> Fmi3Status {
-                f::set_fmu_state::<M>(instance, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3FreeFMUState(instance: Fmi3Instance, state: *mut Fmi3FmuState) -> Fmi3Status {
-                f::free_fmu_state::<M>(instance, state)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SerializedFMUStateSize(instance: Fmi3Instance, state: Fmi3FmuState, size: *mut usize) -> Fmi3Status {
-                f::serialized_fmu_state_size::<M>(instance, state, size)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SerializeFMUState(instance: Fmi3Instance, state: Fmi3FmuState, bytes: *mut Fmi3Byte, size: usize) -> Fmi3Status {
-                f::serialize_fmu_state::<M>(instance, state, bytes, size)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3DeserializeFMUState(instance: Fmi3Instance, bytes: *const Fmi3Byte, size: usize, state: *mut Fmi3FmuState) -> Fmi3Status {
-                f::deserialize_fmu_state::<M>(instance, bytes, size, state)
+            $crate::export_fmu_state_functions! {
+                instance: Fmi3Instance, state: Fmi3FmuState, byte: Fmi3Byte, status: Fmi3Status;
+                fmi3GetFMUState, fmi3SetFMUState, fmi3FreeFMUState,
+                fmi3SerializedFMUStateSize, fmi3SerializeFMUState, fmi3DeserializeFMUState,
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3UpdateDiscreteStates(instance: Fmi3Instance, need_update: *mut bool, terminate: *mut bool,

@@ -6,6 +6,7 @@
 
 pub mod access;
 pub mod core;
+pub mod export_state;
 pub mod handle;
 pub mod logger;
 pub mod model_exchange;
