@@ -28,31 +28,15 @@ impl LuGreParams {
     /// [`validate`](Self::validate).
     pub const NAMES: [&'static str; 7] = ["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"];
 
-    /// The paper's Table 1, with sigma2 = 0.05 (docs/paper-notes.md 5) and i = 2.
-    pub const PAPER: LuGreParams = LuGreParams {
-        stiffness: 86.4,
-        damping: 4.7,
-        viscous: 0.05,
-        coulomb: 0.088,
-        stiction: 0.11,
-        stribeck_velocity: 0.056,
-        stribeck_exponent: 2.0,
-    };
+    /// The paper's Table 1, with sigma2 = 0.05 (docs/paper-notes.md 5) and i = 2: the
+    /// LuGreBallScrew FMU's start values (its variable declaration).
+    pub const PAPER: LuGreParams = super::BallScrew::PAPER.friction;
 
     /// Checks the ranges the model needs; the message names the parameter and its value.
     /// `names` gives the user-facing names in the order stiffness, damping, viscous,
     /// coulomb, stiction, stribeck_velocity, stribeck_exponent.
     pub fn validate(&self, names: [&str; 7]) -> Result<(), String> {
-        let values = [
-            self.stiffness,
-            self.damping,
-            self.viscous,
-            self.coulomb,
-            self.stiction,
-            self.stribeck_velocity,
-            self.stribeck_exponent,
-        ];
-        for (name, value) in names.iter().zip(values) {
+        for (name, value) in names.iter().zip(self.to_array()) {
             if !value.is_finite() {
                 return Err(format!("{name} = {value} is not finite"));
             }
@@ -190,16 +174,20 @@ impl LuGreParams {
         self.stiffness * self.steady_state_deflection(v) + self.viscous * v
     }
 
-    /// Parameters of case 2 of the paper (docs/paper-notes.md 7): torques doubled, g unchanged.
+    /// Parameters of case 2 of the paper ([`cases`](super::cases)): torques doubled, g unchanged.
     pub fn doubled(&self) -> LuGreParams {
-        LuGreParams {
-            stiffness: 2.0 * self.stiffness,
-            damping: 2.0 * self.damping,
-            viscous: 2.0 * self.viscous,
-            coulomb: 2.0 * self.coulomb,
-            stiction: 2.0 * self.stiction,
-            ..*self
-        }
+        super::cases::case2_friction(self)
+    }
+
+    /// The parameters in the order of [`NAMES`](Self::NAMES).
+    pub const fn to_array(&self) -> [f64; 7] {
+        [self.stiffness, self.damping, self.viscous, self.coulomb, self.stiction, self.stribeck_velocity, self.stribeck_exponent]
+    }
+
+    /// The inverse of [`to_array`](Self::to_array).
+    pub const fn from_array(x: [f64; 7]) -> LuGreParams {
+        let [stiffness, damping, viscous, coulomb, stiction, stribeck_velocity, stribeck_exponent] = x;
+        LuGreParams { stiffness, damping, viscous, coulomb, stiction, stribeck_velocity, stribeck_exponent }
     }
 }
 
