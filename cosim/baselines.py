@@ -8,7 +8,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-from . import study as S
+from . import scenarios as S
 
 BASELINE_MODES = (3, 4, 5)
 

@@ -54,12 +54,7 @@ def _delays(text):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def _check_fmus(parser, *paths):
-    for p in paths:
-        if not Path(p).is_file():
-            parser.error(f"{Path(p).name} is not in the FMU folder {Path(p).parent}: build the FMUs with "
-                         "`cargo run --release --bin package` in the repository, or name the folder that holds "
-                         "them with --fmus DIR or FRICTIONFMU_DIST")
+from .loop import require_fmus as _check_fmus  # noqa: E402
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -507,7 +507,7 @@ def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_count
     Returns {"true", "fit", "log", "runs": {"case1": Run, "case2_nominal": Run,
     "case2_identified": Run}, "ratio": RMS e identified / RMS e case 1}."""
     from . import excitation as X
-    from . import study as S
+    from . import scenarios as S
     true = case2_plant()
     t, u, _ = X.design(torque_scale, step)
     log = run_plant(true, t, u, encoder_counts=encoder_counts, J=J)
@@ -529,7 +529,7 @@ def identify_then_control_markdown(result: dict, stop: float) -> str:
              f"(Gauss-Seidel, computation_delay 0, 0-{stop:g} s). ratio: RMS e over case 1's.")
     rows = [[k, f"{true[k]:.5g}", f"{fit.params[k]:.5g}", f"{100 * (fit.params[k] / true[k] - 1):+.3f}",
              f"[{fit.ci95[k][0]:.5g}, {fit.ci95[k][1]:.5g}]"] for k in PARAMETERS]
-    from .study import markdown_table
+    from .scenarios import markdown_table
     t1 = markdown_table(["parameter", "true", "identified", "error [%]", "95 % interval"], rows, text_columns=1)
     e1 = result["runs"]["case1"].metrics["rms_e"]
     rows2 = [[name, f"{result['runs'][key].metrics['rms_e']:.3e}", f"{result['runs'][key].metrics['rms_e'] / e1:.2f}"]

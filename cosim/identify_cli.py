@@ -52,7 +52,7 @@ def cmd_identify(args, parser) -> int:
         return 0
     from . import identify as I
     from .loop import PLANT_FMU
-    from .cli import _check_fmus
+    from .loop import require_fmus as _check_fmus
     _check_fmus(parser, PLANT_FMU)
     if args.simulate is not None:
         import numpy as np

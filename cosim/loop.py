@@ -25,6 +25,15 @@ def fmu_folder() -> Path:
 
 
 DIST = fmu_folder()
+
+
+def require_fmus(parser, *paths):
+    """A command line's check that the FMUs it runs are there: parser.error naming the folder."""
+    for p in paths:
+        if not Path(p).is_file():
+            parser.error(f"{Path(p).name} is not in the FMU folder {Path(p).parent}: build the FMUs with "
+                         "`cargo run --release --bin package` in the repository, or name the folder that holds "
+                         "them with --fmus DIR or FRICTIONFMU_DIST")
 PLANT_FMU = DIST / "LuGreBallScrew.fmu"
 CONTROLLER_FMU = DIST / "FrictionController.fmu"
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import study as S
+from . import scenarios as S
 from .metrics import REFERENCE_PERIOD, rms, tracking_error, window
 
 ALL_MODES = S.ALL_MODES

@@ -42,6 +42,9 @@ from pathlib import Path
 
 import numpy as np
 
+# The sweep's names of the modes (its tables and figures).
+ALL_MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR", 3: "SMC+DOB", 4: "PID", 5: "SOB+map"}
+
 FRICTION = ["plant.T_c", "plant.T_s", "plant.sigma0", "plant.sigma1", "plant.sigma2"]
 
 DEFAULT_SPEC = {
@@ -348,3 +351,11 @@ def draws(spec: Spec, runs: int, seed: int, stop: float) -> list[Draw]:
         ctrl = {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("ctrl.")}
         out.append(Draw(i, cols, plant, ctrl, steps))
     return out
+
+
+def success_mask(results: dict, success: dict):
+    """Runs that finished with RMS e below success["rms_e_max"] and no chattering (at most
+    success["chatter_fraction_max"] of the samples after 1 s change u by more than du_chatter)."""
+    ok = results["status"] == "ok"
+    with np.errstate(invalid="ignore"):
+        return ok & (results["rms_e"] < success["rms_e_max"]) & (results["chatter"] <= success["chatter_fraction_max"])

@@ -23,13 +23,10 @@ import numpy as np
 from fmpy import read_model_description
 
 from . import friction_step as FS
-from .loop import CONTROLLER_FMU, PLANT_FMU, closed_loop
-from .metrics import REFERENCE_PERIOD, run_metrics, tracking_error
+from .loop import CONTROLLER_FMU, PLANT_FMU
+from .metrics import REFERENCE_PERIOD, tracking_error
+from .scenarios import ALL_MODES, CASES, MODES, Run, markdown_table, run_scenario
 
-MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR"}
-# With the modes beyond the paper (cosim/baselines.py, the sensing study).
-ALL_MODES = {**MODES, 3: "SMC+DOB", 4: "PID+FF", 5: "SOB+map"}
-CASES = (1, 2)
 MASTERS = ("gauss-seidel", "jacobi", "plant-first")
 # What each master needs of the controller beyond computation_delay: a plant-first sequential
 # master passes the plant's end-of-step outputs (input_timing = 1, docs/interface.md).
@@ -166,41 +163,6 @@ def resolve_settings(assignments, plant_fmu=PLANT_FMU, controller_fmu=CONTROLLER
     return values["plant"], values["ctrl"]
 
 
-@dataclass
-class Run:
-    mode: int
-    case: int
-    traces: dict
-    wall: float
-    metrics: dict = field(default_factory=dict)
-    master: str = "gauss-seidel"
-    delay: int = 0
-
-    @property
-    def label(self) -> str:
-        return ALL_MODES[self.mode]
-
-    @property
-    def setting(self) -> tuple:
-        return (self.master, self.delay)
-
-    def warnings(self) -> list[str]:
-        """The FMUs' warning and error messages of this run."""
-        return [text for status, _, text in self.traces["messages"] if status >= 1]
-
-
-def run_scenario(mode: int, case: int, stop: float = 40.0, step: float = 0.004,
-                 plant_values: dict | None = None, controller_values: dict | None = None,
-                 period: float = REFERENCE_PERIOD, scheme: str = "gauss-seidel", **loop_kwargs) -> Run:
-    """One closed loop of `cosim.closed_loop`, timed, with its metrics."""
-    t0 = time.perf_counter()
-    traces = closed_loop(stop=stop, step=step, mode=mode, case=case, plant_values=plant_values,
-                         controller_values=controller_values, scheme=scheme, **loop_kwargs)
-    wall = time.perf_counter() - t0
-    delay = int((controller_values or {}).get("computation_delay", 0))
-    return Run(mode, case, traces, wall, run_metrics(traces, period), scheme, delay)
-
-
 def trace_columns(traces: dict) -> list[str]:
     """time, then plant.*, then ctrl.* in the loop's order."""
     return ["time"] + [k for k in traces if k.startswith("plant.")] + [k for k in traces if k.startswith("ctrl.")]
@@ -231,21 +193,6 @@ def read_traces_csv(path) -> dict:
 def traces_path(out: Path, run: Run) -> Path:
     """runs/<master>_delay<d>/case<C>_<mode>.csv"""
     return out / "runs" / f"{run.master}_delay{run.delay}" / f"case{run.case}_{mode_slug(run.mode)}.csv"
-
-
-def markdown_table(headers: list[str], rows: list[list[str]], text_columns: int) -> str:
-    """A markdown table with every column padded to its widest cell, so that it also reads
-    as a table in a terminal; the first `text_columns` columns left-aligned, the numbers
-    after them right-aligned."""
-    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(headers)]
-
-    def line(cells):
-        return "| " + " | ".join(c.ljust(w) if i < text_columns else c.rjust(w)
-                                 for i, (c, w) in enumerate(zip(cells, widths))) + " |"
-
-    rule = "|" + "|".join("-" * (w + 2) if i < text_columns else "-" * (w + 1) + ":"
-                          for i, w in enumerate(widths)) + "|"
-    return "\n".join([line(headers), rule] + [line(r) for r in rows]) + "\n"
 
 
 # (key, markdown header or None for the CSV only, CSV header, format)

@@ -40,7 +40,8 @@ import numpy as np
 
 from . import spec as SP
 
-ALL_MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR", 3: "SMC+DOB", 4: "PID", 5: "SOB+map"}
+from .spec import ALL_MODES, success_mask  # noqa: E402,F401  (the spec judges the runs)
+
 DEFAULT_MODES = (0, 1, 2)
 ENGINES = ("native", "fmpy")
 # Runs per Dask task: a native run takes ~3 ms, so its tasks carry more of them.
@@ -54,14 +55,6 @@ class SweepError(RuntimeError):
 # ---------------------------------------------------------------------------------- results
 
 from .sweep_store import RESULT_COLUMNS, ResultStore, StoreError, read_results, rows_in  # noqa: E402,F401
-
-
-def success_mask(results: dict, success: dict):
-    """Runs that finished with RMS e below success["rms_e_max"] and no chattering (at most
-    success["chatter_fraction_max"] of the samples after 1 s change u by more than du_chatter)."""
-    ok = results["status"] == "ok"
-    with np.errstate(invalid="ignore"):
-        return ok & (results["rms_e"] < success["rms_e_max"]) & (results["chatter"] <= success["chatter_fraction_max"])
 
 
 # ---------------------------------------------------------------------------------- progress
@@ -306,9 +299,9 @@ def summary_markdown(res: dict, checked: SP.Spec, modes, runs: int, seed: int, s
              f"{', '.join(ALL_MODES[m] for m in modes)}, {stop:g} s each. Success: the run finished, "
              f"RMS(q_d - q) < {s['rms_e_max']:g} rad, and at most {s['chatter_fraction_max']:g} of the samples "
              f"after 1 s change u by more than {s['du_chatter']:g} N.m (chattering).", "",
-             "| mode | runs | failed | chattering | success rate | median RMS e [rad] | 90 % RMS e [rad] "
-             "| median max abs(du) [N.m] |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|"]
+             "| mode | runs | failed | chattering | success rate | chatter rate | median RMS e [rad] "
+             "| 90 % RMS e [rad] | median max abs(du) [N.m] | worst max abs(du) [N.m] |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for m in modes:
         sel = res["mode"] == m
         ok = sel & (res["status"] == "ok")
@@ -320,8 +313,11 @@ def summary_markdown(res: dict, checked: SP.Spec, modes, runs: int, seed: int, s
         med = f"{np.median(e):.2e}" if e.size else "-"
         p90 = f"{np.percentile(e, 90):.2e}" if e.size else "-"
         mdu = f"{np.median(du):.2e}" if du.size else "-"
+        wdu = f"{np.max(du):.2e}" if du.size else "-"
         rate = f"{100 * np.sum(good & sel) / n:.1f} %" if n else "-"
-        lines.append(f"| {ALL_MODES[m]} | {n} | {n - int(ok.sum())} | {chat} | {rate} | {med} | {p90} | {mdu} |")
+        chat_rate = f"{100 * chat / n:.1f} %" if n else "-"
+        lines.append(f"| {ALL_MODES[m]} | {n} | {n - int(ok.sum())} | {chat} | {rate} | {chat_rate} | {med} | {p90} "
+                     f"| {mdu} | {wdu} |")
     return "\n".join(lines) + "\n"
 
 
@@ -369,7 +365,7 @@ def cmd(args, parser) -> int:
     if args.print_spec:
         print(json.dumps(SP.default_spec(), indent=2))
         return 0
-    from .cli import _check_fmus
+    from .loop import require_fmus as _check_fmus
     from .loop import CONTROLLER_FMU, PLANT_FMU
     _check_fmus(parser, PLANT_FMU, CONTROLLER_FMU)
     if not (args.stop > 0 and math.isfinite(args.stop)):

@@ -1,5 +1,5 @@
 """The two figures of a sweep (matplotlib Agg): the distribution of RMS e per mode, and the
-success rate (cosim.sweep.success_mask) against the friction scale and the sample period."""
+success rate (cosim.spec.success_mask) against the friction scale and the sample period."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .sweep import ALL_MODES, success_mask  # noqa: E402
+from .spec import ALL_MODES, success_mask  # noqa: E402
 
 COLORS = {0: "tab:red", 1: "tab:blue", 2: "tab:green", 3: "tab:orange", 4: "tab:purple", 5: "tab:brown"}
 DPI = 110
