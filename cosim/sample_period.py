@@ -85,7 +85,7 @@ def sample_period_figure(rows: list[dict], path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     cases = sorted({r["case"] for r in rows})
-    fig, axes = plt.subplots(1, len(cases), figsize=(9, 3.6), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(1, len(cases), figsize=(9, 5), sharey=True, squeeze=False)
     for ax, case in zip(axes[0], cases):
         for mode in sorted({r["mode"] for r in rows}):
             for delay, style in ((0, "-"), (1, "--")):

@@ -63,7 +63,7 @@ SPECIFIC = {
         "real_param": "J",
         "int_param": "mode",
         "new_values": {"mode": 1, "reference": 0, "rfnn_learning_signal": 1, "computation_delay": 1,
-                       "velocity_source": 2},
+                       "velocity_source": 2, "bandwidth_cap": 0, "input_timing": 1},
     },
 }
 

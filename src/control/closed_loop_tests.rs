@@ -217,8 +217,7 @@ fn control_does_not_change_state_and_advance_returns_the_same_output() {
 
 #[test]
 fn non_finite_state_is_reported_and_state_kept() {
-    // Without the cap, whose weight of Phi*s keeps w finite where Phi*s itself overflows.
-    let mut ctrl = FrictionController::new(ControllerParams { bandwidth_cap: false, ..Default::default() }).unwrap();
+    let mut ctrl = FrictionController::new(ControllerParams::default()).unwrap();
     let before = format!("{:?}", ctrl);
     let err = ctrl.advance_sample(0.0, f64::NAN, 0.0, &ReferenceSample::default()).unwrap_err();
     // A NaN measurement makes the law itself NaN: the error names the law, not a state.
@@ -240,8 +239,7 @@ fn a_failed_sample_leaves_every_mode_as_it_was() {
     let ext = ReferenceSample::default();
     for velocity_source in 0..=2 {
         for mode in 0..=5 {
-            // Without the cap, whose weight of Phi*s keeps w finite where Phi*s itself overflows.
-            let params = ControllerParams { mode, velocity_source, bandwidth_cap: false, ..Default::default() };
+            let params = ControllerParams { mode, velocity_source, ..Default::default() };
             let mut ctrl = FrictionController::new(params).unwrap();
             for k in 0..50 {
                 ctrl.advance_sample(k as f64 * 0.004, 1e-4 * k as f64, 1e-3, &ext).unwrap();

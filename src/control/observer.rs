@@ -129,7 +129,8 @@ impl FrictionStateObserver {
         let bracket = -self.viscous * x.velocity
             - self.inertia * self.stiffness / self.damping * x.sliding
             + x.applied_torque
-            + super::bandwidth_cap::coupling_weight(self.coupling_limit_squared, x.phi) * x.phi * x.sliding
+            // kappa*(Phi*s), in that order: an overflowing Phi*s stays non-finite and is caught.
+            + super::bandwidth_cap::coupling_weight(self.coupling_limit_squared, x.phi) * (x.phi * x.sliding)
             - self.stiffness * self.k1 * x.error
             - x.inertial_feedforward
             - x.lumped_uncertainty

@@ -490,8 +490,6 @@ mod tests {
         let mut values: Vec<f64> = VARIABLES.iter().map(|v| v.start.unwrap_or(0.0)).collect();
         values[Var::computation_delay.index()] = computation_delay;
         values[Var::velocity_source.index()] = velocity_source;
-        // Without the cap, whose weight of Phi*s keeps w finite where the tests overflow it.
-        values[Var::bandwidth_cap.index()] = 0.0;
         let mut model = FrictionController::new(&values, 0.0).unwrap();
         for k in 0..10 {
             values[Var::q.index()] = 1e-4 * k as f64;
