@@ -1,6 +1,6 @@
 """FrictionController-specific behaviour: parameter validation, direct feedthrough and sampling,
 the external reference, the estimator contributions per mode, saturation, non-finite states and
-the slow-master warning (INTERFACE.md, FrictionController; src/models/friction_controller)."""
+the slow-master warning (docs/interface.md, FrictionController; src/models/friction_controller)."""
 import math
 import re
 

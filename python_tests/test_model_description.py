@@ -26,7 +26,7 @@ def test_model_identifier_is_the_file_name(fmu):
 
 
 def test_contract_variables_declared(md):
-    """INTERFACE.md v1 (plant): names, causality, type (extra variables are allowed)."""
+    """docs/interface.md v1 (plant): names, causality, type (extra variables are allowed)."""
     vs = H.variables(md)
     expected = {"u": "input", "T_load": "input", "q": "output", "qdot": "output", "z": "output",
                 "T_f": "output", "q_meas": "output"}
@@ -63,7 +63,7 @@ CTRL_CONTRACT = {
 
 
 def test_controller_contract_variables_declared(ctrl):
-    """INTERFACE.md v1 (FrictionController): names, causality, type, defaults."""
+    """docs/interface.md v1 (FrictionController): names, causality, type, defaults."""
     for name, (causality, type_, start) in CTRL_CONTRACT.items():
         assert name in ctrl.vars, name
         v = ctrl.vars[name]

@@ -13,8 +13,6 @@ pub mod finite;
 
 pub mod integrate;
 pub mod plant;
-/// `crate::lugre` as `src/control/` still names it (the module is [`plant::lugre`]).
-pub use plant::lugre;
 
 pub mod control;
 

@@ -1,7 +1,7 @@
 //! An independent FMI 2.0 master in Rust: the `fmi` crate loads the PACKAGED archives
 //! dist/LuGreBallScrew.fmu and dist/FrictionController.fmu (build them first with
 //! `cargo run --release --quiet --bin package`; scripts/test.sh does) and runs the closed loop of
-//! the interface contract (shared INTERFACE.md, "Closed loop"):
+//! the interface contract (shared docs/interface.md, "Closed loop"):
 //!
 //! Gauss-Seidel at 4 ms for 40 s: at t_k read plant q, qdot; set controller q, qdot; read
 //! controller u; set plant u; doStep controller, then plant, from t_k = k*h.

@@ -6,7 +6,7 @@ use super::controller::{ControlOutput, ControllerParams, FrictionController};
 use super::laws::{nominal_torque, SlidingModeGains};
 use super::reference::{paper_reference, ReferenceSample};
 use super::sliding_surface::tracking_error;
-use crate::lugre::LuGreParams;
+use crate::plant::lugre::LuGreParams;
 use crate::plant::BallScrew;
 
 // ---------------------------------------------------------------------------------------------

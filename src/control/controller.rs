@@ -39,7 +39,7 @@ use super::sliding_surface::{integration_allowed, tracking_error, SlidingSurface
 use super::velocity::{VelocityEstimator, VelocitySource};
 use crate::plant::BallScrew;
 
-/// Parameters of the controller; field names follow INTERFACE.md (FrictionController), and
+/// Parameters of the controller; field names follow docs/interface.md (FrictionController), and
 /// [`Default`] gives its defaults.
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct ControllerParams {
@@ -158,7 +158,7 @@ impl ControllerParams {
                 return Err(format!("{name} = {value} is not finite"));
             }
         }
-        self.nominal.friction.validate(crate::lugre::LuGreParams::NAMES)?;
+        self.nominal.friction.validate(crate::plant::lugre::LuGreParams::NAMES)?;
         let positive = |name: &str, v: f64| {
             if v > 0.0 { Ok(()) } else { Err(format!("{name} = {v} must be > 0")) }
         };
@@ -198,7 +198,7 @@ impl ControllerParams {
     }
 }
 
-/// The controller outputs at one instant (names as in INTERFACE.md, plus a few diagnostics).
+/// The controller outputs at one instant (names as in docs/interface.md, plus a few diagnostics).
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControlOutput {
     /// Torque command, saturated to +-u_max (N.m).

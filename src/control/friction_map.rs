@@ -69,7 +69,7 @@
 //! of the controller.
 
 use super::reference::ReferenceSample;
-use crate::lugre::LuGreParams;
+use crate::plant::lugre::LuGreParams;
 
 /// Nodes per table.
 pub const NODES: usize = 16;

@@ -161,7 +161,7 @@ pub fn saturate(u: f64, u_max: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lugre::LuGreParams;
+    use crate::plant::lugre::LuGreParams;
 
     #[test]
     fn mode_from_integer() {

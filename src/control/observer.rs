@@ -158,7 +158,7 @@ mod tests {
     use crate::control::laws::{inertial_feedforward, nominal_torque, saturate, SlidingModeGains};
     use crate::control::reference::paper_reference;
     use crate::control::sliding_surface::tracking_error;
-    use crate::lugre::LuGreParams;
+    use crate::plant::lugre::LuGreParams;
 
     #[test]
     fn exponential_step_matches_free_decay_and_constant_forcing() {

@@ -106,7 +106,7 @@ impl ShaftPredictor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lugre::LuGreParams;
+    use crate::plant::lugre::LuGreParams;
 
     /// Exact integration of `J*vdot = u - sigma3*v - d(t)` by fine RK4 (d may vary in time).
     fn integrate(nominal: &BallScrew, q: f64, v: f64, u: f64, d: impl Fn(f64) -> f64, t0: f64, h: f64) -> (f64, f64) {

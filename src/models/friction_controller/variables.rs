@@ -125,7 +125,7 @@ crate::declare_variables! {
     qdot_hat: Real, Output, Discrete => .unit("rad/s").depends_on(&[vr::q, vr::qdot])
         .description("Velocity the law used: the qdot input (velocity_source = 0) or its estimate");
     bandwidth_cap: Integer, Parameter, Fixed => .start(1.0).min(0.0).max(1.0)
-        .description("1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer's Phi*s coupling capped at 0.8/sample_period (no change at the paper's 4 ms); 0 = the gains exactly as given; contract v3");
+        .description("1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer's Phi*s coupling capped at 0.8/sample_period, and with velocity_source = 2 the adaptation kept below 0.9x the velocity observer's bandwidth (no change at the paper's 4 ms); 0 = the gains exactly as given; contract v3");
     input_timing: Integer, Parameter, Fixed => .start(0.0).min(0.0).max(1.0)
         .description("0 = the inputs set before doStep(t, h) are the values at t (the standard); 1 = they are the plant's values at t + h (a master that steps the plant first and passes its end-of-step outputs): the sample of that doStep's end is taken from them and its u serves [t + h, t + 2h); the inputs at the start time are those set before the first doStep; contract v3");
 }
