@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{f8928cb3-40dd-fe00-e840-f0f054cfabf2}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{f60369f0-e168-dd3f-336d-b9657269c325}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -252,7 +252,7 @@
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- index 52 -->
-    <ScalarVariable name="bandwidth_cap" valueReference="51" causality="parameter" variability="fixed" initial="exact" description="1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer&apos;s Phi*s coupling capped at 0.8/sample_period (no change at the paper&apos;s 4 ms); 0 = the gains exactly as given; contract v3">
+    <ScalarVariable name="bandwidth_cap" valueReference="51" causality="parameter" variability="fixed" initial="exact" description="1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer&apos;s Phi*s coupling capped at 0.8/sample_period, and with velocity_source = 2 the adaptation kept below 0.9x the velocity observer&apos;s bandwidth (no change at the paper&apos;s 4 ms); 0 = the gains exactly as given; contract v3">
       <Integer min="0" max="1" start="1"/>
     </ScalarVariable>
     <!-- index 53 -->
