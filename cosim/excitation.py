@@ -138,3 +138,86 @@ def write_design_csv(path, torque_scale: float = DEFAULT_TORQUE_SCALE, sample_pe
         f.write("\n".join(f"{a!r},{b!r}" for a, b in zip(t.tolist(), u.tolist())))
         f.write("\n")
     return path
+
+
+# ---- the closed-loop design (issue 19): a position reference, no torque guess needed ----------
+
+# Rotary defaults (rad/s, rad); a linear axis passes its own (m/s, m).
+CL_SPEEDS = (0.002, 1.0)        # slowest and fastest constant-velocity segment
+CL_SEGMENTS = 8                 # speeds, log-spaced across the range
+CL_HOLD = 1.0                   # s at each constant speed, each direction
+CL_ACCELERATION = 2.0           # rad/s2: the ramps between speeds (reversals take 2 v / a)
+CL_PRESLIDING = 5e-4            # rad: amplitude of the small motions (a few encoder counts)
+
+
+def closed_loop_pieces(speeds=CL_SPEEDS, segments: int = CL_SEGMENTS, hold: float = CL_HOLD,
+                       acceleration: float = CL_ACCELERATION, presliding: float = CL_PRESLIDING) -> list:
+    """The closed-loop design as (part, duration, start velocity, end velocity) velocity pieces
+    (linear in between), or ("pre-sliding sine", duration, amplitude, frequency).
+
+    1. Small pre-sliding motions: a position sine of `presliding` at 1 Hz, then 3 Hz (the
+       controller needs only a fraction of the break-away torque: the bristles deflect, which is
+       what sigma0 and sigma1 show).
+    2. For each speed (log-spaced across `speeds`, which spans the Stribeck range of most
+       machines: 0.002-1 rad/s against qdot_s of 0.01-0.1): a ramp to +v, `hold` seconds at +v
+       (a constant-velocity segment: the steady-state friction at v), a reversal through zero
+       to -v at `acceleration` (slow at the low speeds: the falling branch and break-away), hold at
+       -v, back to 0, a short dwell. The reference moves whatever the friction, so the shaft
+       does: no guess of the break-away torque is needed.
+    3. Slow reversals: two periods of a 0.2 Hz velocity sine at the geometric mean speed."""
+    lo, hi = speeds
+    if not (0 < lo < hi) or segments < 2 or hold <= 0 or acceleration <= 0 or presliding < 0:
+        raise ValueError("closed-loop design: need 0 < speed_lo < speed_hi, segments >= 2, hold, acceleration > 0")
+    out = [("dwell", 0.5, 0.0, 0.0)]
+    if presliding > 0:
+        out += [("pre-sliding sine", 2.0, presliding, 1.0), ("dwell", 0.3, 0.0, 0.0),
+                ("pre-sliding sine", 1.0, presliding, 3.0), ("dwell", 0.3, 0.0, 0.0)]
+    for v in np.geomspace(lo, hi, segments):
+        ramp = max(v / acceleration, 0.05)
+        out += [("ramp", ramp, 0.0, v), ("constant velocity", hold, v, v),
+                ("reversal", 2 * ramp, v, -v), ("constant velocity", hold, -v, -v),
+                ("ramp", ramp, -v, 0.0), ("dwell", 0.3, 0.0, 0.0)]
+    vm = float(np.sqrt(lo * hi))
+    out += [("slow reversals", 10.0, vm, 0.2), ("dwell", 0.5, 0.0, 0.0)]
+    return out
+
+
+def closed_loop_design(sample_period: float = 0.004, **kw) -> dict:
+    """{"time", "q_ref", "qdot_ref", "qddot_ref"} at the sample period (`closed_loop_pieces`)."""
+    if not 0 < sample_period <= 0.1:
+        raise ValueError(f"sample_period must be in (0, 0.1] s, not {sample_period}")
+    h = sample_period
+    vel, pos_extra, acc_extra = [], [], []
+    for name, duration, a, b in closed_loop_pieces(**kw):
+        n = max(1, int(round(duration / h)))
+        s = np.arange(n) * h
+        if name == "pre-sliding sine":
+            w = 2 * np.pi * b
+            vel.append(np.zeros(n))
+            pos_extra.append(a * np.sin(w * s) * np.sin(np.pi * s / duration) ** 2)
+        elif name == "slow reversals":
+            w = 2 * np.pi * b
+            vel.append(a * np.sin(w * s))
+            pos_extra.append(np.zeros(n))
+        else:
+            vel.append(a + (b - a) * s / duration)
+            pos_extra.append(np.zeros(n))
+    v = np.concatenate(vel)
+    extra = np.concatenate(pos_extra)
+    q = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * h)]) + extra
+    qdot = np.gradient(q, h)
+    qddot = np.gradient(qdot, h)
+    t = np.arange(len(q)) * h
+    return {"time": t, "q_ref": q, "qdot_ref": qdot, "qddot_ref": qddot}
+
+
+def write_closed_loop_csv(path, sample_period: float = 0.004, **kw) -> Path:
+    d = closed_loop_design(sample_period, **kw)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w") as f:
+        f.write("time,q_ref,qdot_ref,qddot_ref\n")
+        f.write("\n".join(f"{a!r},{b!r},{c!r},{e!r}" for a, b, c, e in
+                          zip(*(d[k].tolist() for k in ("time", "q_ref", "qdot_ref", "qddot_ref")))))
+        f.write("\n")
+    return path

@@ -1,31 +1,21 @@
-"""LuGre parameters from a logged open-loop experiment (`python -m cosim identify`).
+"""LuGre parameters from any logged experiment (`python -m cosim identify`), issue 19.
 
-Input: a log with columns time,u,q (q may be encoder-quantised), J known. Output: the seven
-friction parameters of the plant (T_c, T_s, qdot_s, stribeck_exponent, sigma2, sigma0,
-sigma1), 95 % confidence intervals and the RMS residual. Three stages:
+Input: a log with columns time,u,q (optional qdot), a constant sample period of 0.5-10 ms, open
+or closed loop (u what the actuator applied, q what the encoder read). Output: the LuGre
+parameters T_c, T_s, qdot_s, stribeck_exponent, sigma2, sigma0, sigma1, the inertia J (unless
+given) and a constant offset torque T_offset (u_effective = u + T_offset), with 95 % intervals,
+the RMS residual, the classic baseline and, on held-out data, the validation.
 
-1. **Static, from velocities** (`fit_static_quasistatic`): over short windows of the sliding
-   data, q is fitted by a parabola (velocity and acceleration of the window centre: robust to
-   the encoder's quantisation, no differencing of counts); on the sliding branch the bristles
-   are in steady state, so u - J*qddot = sign(v)*(T_c + (T_s - T_c)*exp(-(|v|/qdot_s)^i)) +
-   sigma2*v, fitted by scipy least squares (soft-L1 loss: the windows just after break-away,
-   where the bristles lag, are outliers of this static model). T_s also gets a floor from
-   the largest torque held without sliding.
-2. **Dynamic, by simulation** (`fit`, sigma0 and sigma1 only): the static parameters fixed,
-   the plant model is simulated over the whole log and sigma0, sigma1 fitted by least squares
-   on q (the pre-sliding steps and sine carry them). Start: sigma0 from the pre-sliding
-   displacement per torque.
-3. **Joint refinement by simulation** (all seven): least squares on q from stage 1-2's values;
-   its Jacobian gives the confidence intervals.
-
-The plant model simulated is the LuGreBallScrew FMU itself (`FMUSimulator`: one instance,
-restored to its initial FMU state and retuned per simulation, stepped on the grid where u
-changes -- 20 ms for the designed excitation -- about 0.05 s per simulation of the 78 s
-experiment). Positions are compared after removing one offset per episode (episodes are split
-at the zero-torque dwells), so that the drift of a friction-only shaft in one episode does not
-weigh on the next, and the encoder's half-count bias drops out.
-
-Needs scipy at run time.
+Stages (docs/identification.md):
+1. the classic baseline, Coulomb + viscous + offset with J, by linear least squares
+   (cosim.identify_baseline): also the start of T_c, sigma2, J, T_offset;
+2. a start grid over qdot_s, T_s/T_c and sigma0 simulated on 0.3 s windows (cosim.identify_fit);
+3. multiple shooting on 0.3 s windows: Levenberg-Marquardt on the global parameters and each
+   window's initial state (q0, qdot0, z0, estimated from the measured q first);
+4. the joint refinement on 0.6 s windows from stage 3's values; its Jacobian gives the intervals.
+The model is simulated by cosim.lugre_sim (numpy, vectorised over windows), not the FMU.
+Then the diagnosis (`diagnose`): converged? a bound hit? a residual that quantisation and noise
+do not explain?
 """
 
 from __future__ import annotations
@@ -38,397 +28,161 @@ from pathlib import Path
 
 import numpy as np
 
+from . import identify_fit as F
+from .identify_baseline import fit_baseline
+from .identify_log import Log, as_log, encoder_resolution, read_log, smooth_span, write_log  # noqa: F401 (API)
 from .loop import PLANT_FMU
 from .fmu import Slave
 
-STATIC = ("T_c", "T_s", "qdot_s", "stribeck_exponent", "sigma2")
-DYNAMIC = ("sigma0", "sigma1")
-PARAMETERS = STATIC + DYNAMIC
+FRICTION = ("T_c", "T_s", "qdot_s", "stribeck_exponent", "sigma2", "sigma0", "sigma1")
+PARAMETERS = F.PARAMETERS          # the friction seven, J, T_offset
+STATIC = FRICTION[:5]
+DYNAMIC = FRICTION[5:]
 DEFAULT_J = 0.246
+DEFAULT_BUDGET = 55.0              # s (wall clock) for the fit, all stages
+WINDOWS = (0.3, 0.6)               # multiple-shooting window lengths [s]: stage 3, stage 4
+UNITS = {"rotary": {"torque": "N.m", "position": "rad", "inertia": "kg.m2"},
+         "linear": {"torque": "N", "position": "m", "inertia": "kg"}}
 
 
-# ---- logs -------------------------------------------------------------------------------
+class PoorFit(RuntimeError):
+    """The fit cannot be trusted (did not converge, hit a bound, or leaves an unexplained residual)."""
 
-def read_log(path) -> dict:
-    """{"time", "u", "q"} from a CSV with a header naming (at least) those columns."""
-    with open(path) as f:
-        header = [h.strip() for h in f.readline().strip().split(",")]
-    missing = [c for c in ("time", "u", "q") if c not in header]
-    if missing:
-        raise ValueError(f"{path}: the log needs columns time,u,q; missing {', '.join(missing)}")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    log = {c: data[:, header.index(c)] for c in ("time", "u", "q")}
-    if len(log["time"]) < 10 or not np.all(np.diff(log["time"]) > 0):
-        raise ValueError(f"{path}: time must increase, with at least 10 samples")
-    for c, x in log.items():
-        if not np.all(np.isfinite(x)):
-            raise ValueError(f"{path}: column {c} has non-finite values")
-    return log
-
-
-def write_log(path, log: dict) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as f:
-        f.write("time,u,q\n")
-        f.write("\n".join(f"{a!r},{b!r},{c!r}" for a, b, c in
-                          zip(log["time"].tolist(), log["u"].tolist(), log["q"].tolist())))
-        f.write("\n")
-    return path
-
-
-def run_plant(params: dict, time_, u, encoder_counts: int = 40_000, J: float = DEFAULT_J,
-              plant_fmu=PLANT_FMU) -> dict:
-    """The experiment on the plant FMU: u[k] held on [t_k, t_k+1), q_meas logged at every t_k
-    (the log a user would record). Returns {"time", "u", "q", "q_true"}."""
-    time_ = np.asarray(time_, dtype=float)
-    u = np.asarray(u, dtype=float)
-    plant = Slave(plant_fmu, "experiment", {"J": J, "encoder_counts": encoder_counts, **params},
-                  stop_time=float(time_[-1]))
-    try:
-        uin, out = plant.reals(["u"]), plant.reals(["q_meas", "q"])
-        q = np.empty((len(time_), 2))
-        q[0] = out.read()
-        for k in range(len(time_) - 1):
-            uin.write((u[k],))
-            plant.fmi2DoStep(plant.component, time_[k], time_[k + 1] - time_[k], 1)
-            q[k + 1] = out.read()
-    finally:
-        plant.free()
-    return {"time": time_, "u": u, "q": q[:, 0], "q_true": q[:, 1]}
-
-
-# ---- the simulator ----------------------------------------------------------------------
-
-class SimulationFailed(RuntimeError):
-    pass
-
-
-class FMUSimulator:
-    """The plant FMU as the model of the fit: q at the log's grid points for given friction
-    parameters, u held between the samples as in the log.
-
-    The grid: every sample where u changes, and at least every `stride` samples; the plant is
-    stepped from grid point to grid point (its integrator is adaptive, so a longer step with the
-    same held torque gives the same trajectory) and compared there only."""
-
-    def __init__(self, time_, u, J: float = DEFAULT_J, stride: int = 5, plant_fmu=PLANT_FMU,
-                 tolerance: float = 1e-10):
-        time_ = np.asarray(time_, dtype=float)
-        u = np.asarray(u, dtype=float)
-        n = len(time_)
-        keep = np.zeros(n, dtype=bool)
-        keep[0] = keep[-1] = True
-        keep[1:] |= u[1:] != u[:-1]
-        last = 0
-        for k in range(1, n):  # at least every `stride` samples
-            if keep[k]:
-                last = k
-            elif k - last >= stride:
-                keep[k] = True
-                last = k
-        self.index = np.flatnonzero(keep)
-        self.time = time_[self.index]
-        self.h = np.diff(self.time)
-        self.u = u[self.index[:-1]]
-        self.plant = Slave(plant_fmu, "identify", {"J": J, "encoder_counts": 0,
-                                                   "integrator_tolerance": tolerance},
-                           stop_time=float(time_[-1]))
-        self.initial = self.plant.getFMUstate()
-        self.names = list(PARAMETERS)
-        self.par = self.plant.reals(self.names)
-        self.uin = self.plant.reals(["u"])
-        self.qout = self.plant.reals(["q"])
-        self.calls = 0
-
-    def simulate(self, params: dict) -> np.ndarray:
-        """q at self.time (starting from rest at q = 0)."""
-        from fmpy.fmi1 import FMICallException
-        self.calls += 1
-        fmu = self.plant
-        fmu.setFMUstate(self.initial)
-        try:
-            self.par.write([float(params[n]) for n in self.names])
-        except FMICallException as exc:
-            raise SimulationFailed(f"parameters refused: {params}") from exc
-        q = np.empty(len(self.time))
-        q[0] = self.qout.read()[0]
-        comp, step, read, write = fmu.component, fmu.fmi2DoStep, self.qout.read, self.uin.write
-        try:
-            for k in range(len(self.h)):
-                write((self.u[k],))
-                step(comp, self.time[k], self.h[k], 1)
-                q[k + 1] = read()[0]
-        except FMICallException as exc:
-            raise SimulationFailed(f"simulation failed at t = {self.time[k]:g} s for {params}") from exc
-        return q
-
-    def free(self):
-        try:
-            self.plant.freeFMUstate(self.initial)
-        finally:
-            self.plant.free()
-
-
-# ---- helpers ----------------------------------------------------------------------------
-
-def encoder_resolution(q) -> float:
-    """The encoder's count (rad) estimated from the log: the most common nonzero step of q
-    between samples when q is quantised, else 0 (an ideal sensor)."""
-    d = np.abs(np.diff(np.asarray(q, dtype=float)))
-    d = d[d > 1e-15]
-    if d.size < 10:
-        return 0.0
-    smallest = np.min(d)
-    # Quantised: (almost) every step is a whole number of counts.
-    counts = d / smallest
-    if np.mean(np.abs(counts - np.round(counts)) < 1e-6) > 0.99:
-        return float(smallest)
-    return 0.0
-
-
-def episodes(time_, u, q, rest: float = 0.4) -> np.ndarray:
-    """Episode number of every sample. A new episode starts where the shaft has been at rest
-    (u = 0 and q constant) for `rest` seconds: the drift of one episode then does not count in
-    the next (each gets its own position offset in the fit)."""
-    time_, u, q = (np.asarray(x, dtype=float) for x in (time_, u, q))
-    h = float(np.median(np.diff(time_)))
-    need = max(2, int(round(rest / h)))
-    still = np.concatenate([[False], (u[1:] == 0) & (np.abs(np.diff(q)) < 1e-12)])
-    label = np.zeros(len(time_), dtype=int)
-    run, current, armed = 0, 0, False
-    for k in range(len(time_)):
-        run = run + 1 if still[k] else 0
-        if run >= need:
-            armed = True
-        elif armed and u[k] != 0:
-            current += 1
-            armed = False
-        label[k] = current
-    return label
-
-
-def _to_x(p: dict, names) -> np.ndarray:
-    x = []
-    for n in names:
-        if n == "T_s" and "T_c" in names:
-            x.append(math.log(max(p["T_s"] / p["T_c"], 1.0)))
-        else:
-            x.append(math.log(p[n]))
-    return np.array(x)
-
-
-def _from_x(x, names, fixed: dict) -> dict:
-    p = dict(fixed)
-    values = dict(zip(names, x))
-    for n in names:
-        if n == "T_s" and "T_c" in names:
-            continue
-        p[n] = math.exp(values[n])
-    if "T_s" in names:
-        p["T_s"] = p["T_c"] * math.exp(values["T_s"]) if "T_c" in names else math.exp(values["T_s"])
-    return p
-
-
-def _dp_dx(x, names) -> np.ndarray:
-    """Jacobian of the parameters (in `names` order) with respect to x."""
-    p = _from_x(x, names, {})
-    G = np.zeros((len(names), len(names)))
-    for i, n in enumerate(names):
-        if n == "T_s" and "T_c" in names:
-            G[i, i] = p["T_s"]
-            G[i, names.index("T_c")] = p["T_s"]
-        else:
-            G[i, i] = p[n]
-    return G
-
-
-# ---- stage 1: static parameters from quasi-static velocities -----------------------------
-
-def steady_friction(p: dict, v) -> np.ndarray:
-    """The steady-state friction torque sign(v)*sigma0*g(v) + sigma2*v."""
-    v = np.asarray(v, dtype=float)
-    a = np.abs(v) / p["qdot_s"]
-    return np.sign(v) * (p["T_c"] + (p["T_s"] - p["T_c"]) * np.exp(-a ** p["stribeck_exponent"])) + p["sigma2"] * v
-
-
-def velocity_windows(time_, u, q, J: float, window: float = 0.2, res: float = 0.0) -> dict:
-    """Velocity, acceleration and friction u - J*qddot of short windows where the shaft slides.
-
-    q over each window is fitted by a parabola (least squares over its samples: the
-    quantisation error averages out, no counts are differenced); windows where u jumps by more
-    than a few per cent of its range (bristle transients) or q does not move monotonically are
-    left out."""
-    time_, u, q = (np.asarray(x, dtype=float) for x in (time_, u, q))
-    h = float(np.median(np.diff(time_)))
-    n = max(5, int(round(window / h)))
-    jump = 0.03 * np.max(np.abs(u))
-    v_min = max(10 * res, 1e-9) / (n * h)
-    out = {"v": [], "a": [], "F": [], "t": []}
-    tau = (np.arange(n) - (n - 1) / 2) * h
-    A = np.column_stack([np.ones(n), tau, tau ** 2])
-    pinv = np.linalg.pinv(A)
-    for start in range(0, len(time_) - n, n // 2):
-        sl = slice(start, start + n)
-        uw, qw = u[sl], q[sl]
-        if np.max(np.abs(np.diff(uw))) > jump:
-            continue
-        dq = np.diff(qw)
-        if not (np.all(dq >= 0) or np.all(dq <= 0)):
-            continue
-        c = pinv @ qw
-        v, a = c[1], 2 * c[2]
-        if abs(v) < v_min:
-            continue
-        out["v"].append(v)
-        out["a"].append(a)
-        out["F"].append(np.mean(uw) - J * a)
-        out["t"].append(time_[start] + (n - 1) * h / 2)
-    return {k: np.array(x) for k, x in out.items()}
-
-
-def fit_static_quasistatic(time_, u, q, J: float = DEFAULT_J, res: float | None = None) -> dict:
-    """Stage 1: T_c, T_s, qdot_s, stribeck_exponent, sigma2 from the sliding windows
-    (`velocity_windows`) by robust least squares on the steady-state friction curve."""
-    from scipy.optimize import least_squares
-    if res is None:
-        res = encoder_resolution(q)
-    w = velocity_windows(time_, u, q, J, res=res)
-    if len(w["v"]) < 10:
-        raise ValueError("too few sliding windows in the log for the static fit: the shaft hardly moved")
-    v, F = w["v"], w["F"]
-    scale = float(np.median(np.abs(F)))
-    names = list(STATIC)
-
-    def resid(x):
-        return (steady_friction(_from_x(x, names, {}), v) - F) / scale
-
-    best = None
-    for vs in np.geomspace(np.percentile(np.abs(v), 2), np.percentile(np.abs(v), 60), 5):
-        for i in (1.0, 2.0):
-            fast = np.abs(v) > 3 * vs
-            T_c = float(np.median(np.abs(F[fast]) - 0.0)) if fast.sum() > 3 else scale
-            start = {"T_c": 0.8 * T_c, "T_s": 1.2 * T_c, "qdot_s": vs, "stribeck_exponent": i, "sigma2": 0.1 * T_c / max(np.max(np.abs(v)), 1e-6)}
-            r = least_squares(resid, _to_x(start, names), loss="soft_l1", f_scale=0.02,
-                              bounds=([-np.inf, 0.0, -np.inf, math.log(0.3), -np.inf],
-                                      [np.inf, np.inf, np.inf, math.log(5.0), np.inf]))
-            if best is None or r.cost < best.cost:
-                best = r
-    p = _from_x(best.x, names, {})
-    # T_s is at least the largest torque held without sliding (the stiction floor).
-    return p
-
-
-# ---- stages 2 and 3: by simulation -------------------------------------------------------
 
 @dataclass
 class Fit:
     params: dict
     ci95: dict
     rms_residual: float
+    axis: str = "rotary"
+    J_fixed: bool = False
+    baseline: dict = field(default_factory=dict)
+    problems: list = field(default_factory=list)
+    converged: bool = True
+    expected_residual: float = 0.0
     stages: list = field(default_factory=list)
     simulations: int = 0
     wall: float = 0.0
-    q_sim: np.ndarray | None = None
-    grid: np.ndarray | None = None
+    validation: dict | None = None
+    validation_traces: dict | None = None
 
 
-class _Problem:
-    def __init__(self, log: dict, J: float, stride: int = 5):
-        self.t, self.u, self.q = (np.asarray(log[k], dtype=float) for k in ("time", "u", "q"))
-        self.res = encoder_resolution(self.q)
-        self.sim = FMUSimulator(self.t, self.u, J=J, stride=stride)
-        self.grid = self.sim.index
-        self.episode = episodes(self.t, self.u, self.q)[self.grid]
-        self.q_grid = self.q[self.grid]
-        self.scale = self.res if self.res > 0 else 1e-4
-        self.members = [np.flatnonzero(self.episode == e) for e in np.unique(self.episode)]
-
-    def residual_of(self, q_sim) -> np.ndarray:
-        r = q_sim - self.q_grid
-        for m in self.members:
-            r[m] -= np.mean(r[m])
-        return r / self.scale
-
-    def residual(self, p: dict) -> np.ndarray:
-        try:
-            return self.residual_of(self.sim.simulate(p))
-        except SimulationFailed:
-            return np.full(len(self.grid), 1e6)
-
-    def fit(self, start: dict, names, **kw):
-        from scipy.optimize import least_squares
-        names = list(names)
-        fixed = {k: v for k, v in start.items() if k not in names}
-        lo = [0.0 if (n == "T_s" and "T_c" in names) else -np.inf for n in names]
-        return least_squares(lambda x: self.residual(_from_x(x, names, fixed)), _to_x(start, names),
-                             bounds=(lo, [np.inf] * len(names)), x_scale=1.0, diff_step=1e-4,
-                             method="trf", **kw), fixed
+def _say(progress, msg):
+    if progress is not None:
+        print(msg, file=progress, flush=True)
 
 
-def _ci(result, names, m: int) -> dict:
-    """Linearised 95 % intervals from the final Jacobian. The residual (mostly quantisation) is
-    not white: the variance is scaled by m/m_eff, m_eff = m*(1 - rho)/(1 + rho) from the lag-1
-    autocorrelation rho of the residual (an AR(1) reading). Still an optimistic bound: it
-    leaves out every model error (the fit assumes the LuGre model is the plant)."""
-    J = result.jac
-    dof = max(1, m - len(names))
-    s2 = 2 * result.cost / dof
-    r = np.asarray(result.fun, dtype=float)
-    rho = float(np.corrcoef(r[:-1], r[1:])[0, 1]) if len(r) > 3 and np.std(r) > 0 else 0.0
-    rho = min(max(rho, 0.0), 0.99)
-    s2 *= (1 + rho) / (1 - rho)
-    try:
-        cov_x = s2 * np.linalg.inv(J.T @ J)
-    except np.linalg.LinAlgError:
-        cov_x = s2 * np.linalg.pinv(J.T @ J)
-    G = _dp_dx(result.x, names)
-    cov = G @ cov_x @ G.T
-    p = _from_x(result.x, names, {})
-    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    return {n: [p[n] - 1.96 * sd[i], p[n] + 1.96 * sd[i]] for i, n in enumerate(names)}
-
-
-def identify(log: dict, J: float = DEFAULT_J, stride: int = 5, progress=None) -> Fit:
-    """The three stages on a log {"time", "u", "q"}; J known."""
+def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progress=None,
+             axis: str = "rotary", windows=WINDOWS) -> Fit:
+    """The stages above on a log (a Log or {"time", "u", "q"[, "qdot"]}); J identified unless given."""
+    if axis not in UNITS:
+        raise ValueError(f"axis must be 'rotary' or 'linear', not {axis!r}")
+    if J is not None and not J > 0:
+        raise ValueError(f"J must be > 0, not {J}")
+    if not budget > 0:
+        raise ValueError(f"budget must be > 0 s, not {budget}")
     t0 = time.perf_counter()
+    deadline = t0 + budget
+    log = as_log(log)
+    res = encoder_resolution(log.q)
+    unit = UNITS[axis]["position"]
+    _say(progress, f"log: {len(log.time)} samples, {log.h * 1e3:.4g} ms, {log.time[-1] - log.time[0]:.1f} s; "
+                   f"encoder count {res:.4g} {unit}" if res else
+                   f"log: {len(log.time)} samples, {log.h * 1e3:.4g} ms; q not quantised")
+    base = fit_baseline(log, J)
+    _say(progress, f"stage 1, baseline (Coulomb + viscous + offset, least squares): "
+                   + ", ".join(f"{k} {v:.5g}" for k, v in base.items()))
+    if not base["F_c"] > 0 or not base["J"] > 0:
+        raise PoorFit(f"the baseline fit gives F_c = {base['F_c']:.4g}, J = {base['J']:.4g}: the log does not "
+                      f"show a friction-braked inertia (u and q of the same axis? the sign of u?)")
+    scale = res if res > 0 else max(1e-6 * float(np.ptp(log.q)), 1e-12)
+    tr = F.Transform(J, base["F_c"])
+    st = F.FitState(tr, scale=scale, res=res, sigma_v=3 * scale / (smooth_span(log.h) * log.h), t0=t0)
+    start = {"T_c": 0.9 * base["F_c"], "sigma2": max(base["F_v"], 1e-3 * base["F_c"] / max(1e-9, float(np.max(np.abs(np.diff(log.q)))) / log.h)),
+             "J": base["J"] if J is None else J, "T_offset": base["T_offset"]}
+    starts = F.grid_start(st, log, start, windows[0], lambda m: _say(progress, "stage 2," + m))
+    stages, problems = [], []
+    # A few iterations from each of the best grid points (the cost has local minima where
+    # the stick-slip of a window depends on sigma0), then on from the best.
+    trials = []
+    for k, xs in enumerate(starts):
+        # Every other window: the trials need the ranking, not the precision.
+        trial_deadline = t0 + (0.15 + 0.1 * k) * budget
+        r = F.run_stage(st, log, xs, windows[0], trial_deadline, max_iterations=4, every=2)
+        trials.append(r)
+        _say(progress, f"stage 2, start {k + 1}: cost {r.cost:.6g} after {r.iterations} iterations")
+    best = min(trials, key=lambda r: r.cost)
+    x, nu = best.x, None
+    result = None
+    for i, win in enumerate(windows):
+        stage_deadline = t0 + budget * (0.7 if i < len(windows) - 1 else 1.0)
+        stage_deadline = max(stage_deadline, time.perf_counter() + 0.02 * budget)
+        result = F.run_stage(st, log, x, win, stage_deadline, say=lambda m: _say(progress, m))
+        x = result.x
+        p = tr.params(x)
+        stages.append((f"multiple shooting, {win:g} s windows", dict(p), result.reason))
+        _say(progress, f"stage {3 + i}, {win:g} s windows ({result.iterations} iterations, {result.reason}): "
+                       + ", ".join(f"{k} {p[k]:.5g}" for k in PARAMETERS))
+    cov, s2, rho = F.covariance(st, result)
+    params = tr.params(x)
+    sd = dict(zip(tr.names, np.sqrt(np.maximum(np.diag(cov), 0.0))))
+    ci = {k: ([params[k] - 1.96 * sd[k], params[k] + 1.96 * sd[k]] if k in sd else [params[k], params[k]])
+          for k in PARAMETERS}
+    rms = float(np.sqrt(np.mean(result.rq ** 2)))
+    fit = Fit(params=params, ci95=ci, rms_residual=rms, axis=axis, J_fixed=J is not None, baseline=base,
+              stages=stages, simulations=st.simulations, converged=result.converged)
+    diagnose(fit, result, st, tr, log)
+    fit.wall = time.perf_counter() - t0
+    for msg in fit.problems:
+        _say(progress, "warning: " + msg)
+    return fit
 
-    def say(msg):
-        if progress is not None:
-            print(msg, file=progress, flush=True)
 
-    prob = _Problem(log, J, stride)
-    try:
-        stages = []
-        static = fit_static_quasistatic(prob.t, prob.u, prob.q, J, prob.res)
-        stages.append(("static (quasi-static windows)", dict(static)))
-        say(f"stage 1, static from velocity windows: {_fmt(static)}")
-        # Stage 2: sigma0 on a coarse grid (sigma1 at a damping ratio of 0.5), then both by LM.
-        best = None
-        for s0 in np.geomspace(10.0, 5000.0, 12):
-            p = {**static, "sigma0": s0, "sigma1": math.sqrt(s0 * J)}
-            cost = float(np.sum(prob.residual(p) ** 2))
-            if best is None or cost < best[0]:
-                best = (cost, p)
-        r, fixed = prob.fit(best[1], DYNAMIC, max_nfev=30)
-        dynamic = _from_x(r.x, list(DYNAMIC), fixed)
-        stages.append(("dynamic (simulation, static fixed)", dict(dynamic)))
-        say(f"stage 2, sigma0, sigma1 by simulation: {_fmt(dynamic)}")
-        r, fixed = prob.fit(dynamic, PARAMETERS, max_nfev=60)
-        final = _from_x(r.x, list(PARAMETERS), fixed)
-        stages.append(("joint (simulation, all seven)", dict(final)))
-        say(f"stage 3, all seven by simulation: {_fmt(final)}")
-        ci = _ci(r, list(PARAMETERS), len(prob.grid))
-        q_sim = prob.sim.simulate(final)
-        resid = prob.residual_of(q_sim) * prob.scale
-        offsets = np.zeros(len(prob.grid))
-        for m in prob.members:
-            offsets[m] = np.mean(q_sim[m] - prob.q_grid[m])
-        return Fit(params={k: final[k] for k in PARAMETERS}, ci95=ci, rms_residual=float(np.sqrt(np.mean(resid ** 2))),
-                   stages=stages, simulations=prob.sim.calls, wall=time.perf_counter() - t0,
-                   q_sim=q_sim - offsets, grid=prob.grid)
-    finally:
-        prob.sim.free()
+def expected_residual(log: Log, rq: np.ndarray, res: float, J: float) -> float:
+    """The RMS q residual that the encoder's quantisation and a white torque noise explain.
+
+    Quantisation: res/sqrt(12). Noise: a white torque noise w held per sample moves the second
+    difference of the residual by h^2 w / J per sample; its level is read from the residual's
+    own second differences (beside the quantisation's 6 res^2/12), and its effect on a
+    window's q residual (a random walk of the velocity after the window's q0 and qdot0 are
+    fitted) is computed for the window length. Model errors are smooth in time: they add to
+    the residual without adding to its second differences, which is what the test sees."""
+    L1 = rq.shape[0]
+    d2 = np.diff(rq, 2, axis=0)
+    var_d2 = float(np.mean(d2 ** 2))
+    var_w = max(var_d2 - 0.5 * res ** 2, 0.0)          # of (h^2 w / J): per-sample velocity kicks * h
+    # Variance of a window's residual per unit kick variance: the double sum of the kicks with
+    # the best straight line (q0, qdot0) removed.
+    k = np.arange(L1)
+    walk = np.cumsum(np.cumsum(np.random.default_rng(0).standard_normal((400, L1)), axis=1), axis=1)
+    A = np.column_stack([np.ones(L1), k])
+    resid = walk - (A @ np.linalg.lstsq(A, walk.T, rcond=None)[0]).T
+    factor = float(np.mean(resid ** 2))
+    return math.sqrt(res ** 2 / 12 + var_w * factor)
+
+
+UNEXPLAINED = 3.0   # residual RMS over the expected RMS above which the fit is called poor
+
+
+def diagnose(fit: Fit, result, st, tr, log: Log):
+    """Fills fit.problems (empty: a fit that can be trusted) and fit.expected_residual."""
+    p = fit.params
+    if not result.converged:
+        fit.problems.append(f"the fit did not converge ({result.reason})")
+    lo, hi = F.EXPONENT_BOUNDS
+    if p["stribeck_exponent"] <= lo * 1.001 or p["stribeck_exponent"] >= hi * 0.999:
+        fit.problems.append(f"stribeck_exponent at its bound ({p['stribeck_exponent']:.3g}, bounds {lo:g}-{hi:g})")
+    if p["T_s"] / p["T_c"] - 1 < 1e-3:
+        fit.problems.append("T_s at its bound T_c (no Stribeck effect found: qdot_s and the exponent are undetermined)")
+    exp = expected_residual(log, result.rq, st.res, p["J"])
+    fit.expected_residual = exp
+    if fit.rms_residual > UNEXPLAINED * exp:
+        fit.problems.append(f"the residual ({fit.rms_residual:.3g}) is {fit.rms_residual / exp:.1f} x what the "
+                            f"encoder's quantisation and the noise explain ({exp:.3g}): the model does not "
+                            f"explain the data (a torque the LuGre model lacks, a time shift, a wrong log?)")
+    for k in FRICTION + ("J",):
+        if k in fit.ci95 and not fit.ci95[k][0] > 0:
+            fit.problems.append(f"{k} is not determined by the log (its 95 % interval includes 0)")
 
 
 def _fmt(p: dict) -> str:
@@ -438,10 +192,14 @@ def _fmt(p: dict) -> str:
 # ---- output -----------------------------------------------------------------------------
 
 def params_json(fit: Fit) -> dict:
-    """The seven parameters, ci95 (the same keys, each [lo, hi]) and rms_residual (rad)."""
+    """Item 6 of issue 19: the nine parameters, axis, ci95 (the same keys), rms_residual, and
+    validation when there is one."""
     out = {k: float(fit.params[k]) for k in PARAMETERS}
+    out["axis"] = fit.axis
     out["ci95"] = {k: [float(a) for a in fit.ci95[k]] for k in PARAMETERS}
     out["rms_residual"] = float(fit.rms_residual)
+    if fit.validation is not None:
+        out["validation"] = fit.validation
     return out
 
 
@@ -452,36 +210,69 @@ def write_params_json(path, fit: Fit) -> Path:
     return path
 
 
-def validation_figure(log: dict, fit: Fit, path, title: str = "") -> Path:
-    """Measured against simulated q (the identified model from rest, one offset per episode
-    as in the fit), and the residual in encoder counts."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    t = np.asarray(log["time"])[fit.grid]
-    q = np.asarray(log["q"])[fit.grid]
-    res = encoder_resolution(log["q"]) or 1.0
-    fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True)
-    fig.suptitle(title or "Identification: measured q against the identified model", fontsize=11)
-    ax1.plot(t, q, "k", lw=1.6, label="measured q (encoder)")
-    ax1.plot(t, fit.q_sim, "tab:orange", lw=0.9, ls="--", label="simulated q, identified parameters")
-    ax1.set_ylabel("q [rad]")
-    ax2.plot(t, np.asarray(log["u"])[fit.grid], "tab:blue", lw=0.8)
-    ax2.set_ylabel("u [N.m]")
-    ax3.plot(t, (q - fit.q_sim) / res, "tab:red", lw=0.6)
-    ax3.set_ylabel("measured - simulated\n[counts]" if res != 1.0 else "measured - simulated [rad]")
-    ax3.set_xlabel("time [s]")
-    ax1.legend(loc="best", fontsize=8)
-    for ax in (ax1, ax2, ax3):
-        ax.grid(True, alpha=0.4)
-    text = ", ".join(f"{k} {fit.params[k]:.4g}" for k in PARAMETERS)
-    fig.text(0.01, 0.005, text + f"; RMS residual {fit.rms_residual:.2e} rad", fontsize=7)
-    fig.subplots_adjust(left=0.11, right=0.98, top=0.94, bottom=0.09, hspace=0.25)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+def identify_and_validate(log, J: float | None = None, axis: str = "rotary", holdout: float | None = None,
+                          validation_log=None, budget: float = DEFAULT_BUDGET, progress=None) -> Fit:
+    """identify() on the training data (the log, or its first 1 - holdout), then the held-out
+    validation of LuGre against the baseline (cosim.identify_validate) when there is held-out
+    data; without it, the same figures on the training log go to the figure only."""
+    from . import identify_validate as V
+    log = as_log(log)
+    train, held = log, None
+    if validation_log is not None:
+        held = as_log(validation_log)
+    elif holdout is not None:
+        cut = int(round(len(log.time) * (1 - holdout)))
+        if cut < 50 or len(log.time) - cut < 50:
+            raise ValueError(f"--holdout {holdout}: both parts need at least 50 samples")
+        train, held = log.slice(0, cut), log.slice(cut, len(log.time))
+    fit = identify(train, J=J, budget=budget, progress=progress, axis=axis)
+    base = {k: fit.baseline[k] for k in ("J", "F_v", "F_c", "T_offset")}
+    if held is not None:
+        fit.validation, traces = V.simulation_errors(held, fit.params, base)
+        fit.validation_traces = {"log": held, "traces": traces, "held_out": True}
+    else:
+        _, traces = V.simulation_errors(train, fit.params, base)
+        fit.validation_traces = {"log": train, "traces": traces, "held_out": False}
+    return fit
+
+
+def figure(fit: Fit, log, path) -> Path:
+    """Both models against the measurement (held-out data when there is some)."""
+    from . import identify_validate as V
+    base = {k: fit.baseline[k] for k in ("J", "F_v", "F_c", "T_offset")}
+    if fit.validation_traces is None:
+        log = as_log(log)
+        fit.validation_traces = {"log": log, "traces": V.simulation_errors(log, fit.params, base)[1], "held_out": False}
+    vt = fit.validation_traces
+    validation = fit.validation
+    if validation is None:
+        validation, _ = V.simulation_errors(vt["log"], fit.params, base)
+    what = "held-out data" if vt["held_out"] else "the training log (no held-out data given)"
+    return V.figure(vt["log"], validation, vt["traces"], path, unit=UNITS[fit.axis]["position"],
+                    title=f"Measured q against LuGre (identified) and Coulomb + viscous + offset, on {what}")
+
+
+def run_plant(params: dict, time_, u, encoder_counts: int = 40_000, J: float = DEFAULT_J,
+              plant_fmu=PLANT_FMU) -> dict:
+    """The open-loop experiment on the plant FMU: u[k] held on [t_k, t_k+1), q_meas logged at
+    every t_k. Returns {"time", "u", "q", "q_true"}."""
+    time_ = np.asarray(time_, dtype=float)
+    u = np.asarray(u, dtype=float)
+    values = {k: v for k, v in params.items() if k != "T_offset"}
+    plant = Slave(plant_fmu, "experiment", {"J": J, "encoder_counts": encoder_counts, **values},
+                  stop_time=float(time_[-1]))
+    try:
+        uin, out = plant.reals(["u", "T_load"]), plant.reals(["q_meas", "q"])
+        q = np.empty((len(time_), 2))
+        q[0] = out.read()
+        off = float(params.get("T_offset", 0.0))
+        for k in range(len(time_) - 1):
+            uin.write((u[k], off))
+            plant.fmi2DoStep(plant.component, time_[k], time_[k + 1] - time_[k], 1)
+            q[k + 1] = out.read()
+    finally:
+        plant.free()
+    return {"time": time_, "u": u, "q": q[:, 0], "q_true": q[:, 1]}
 
 
 # ---- identify, then control (issue 12, part 5) -------------------------------------------

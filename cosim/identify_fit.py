@@ -1,0 +1,404 @@
+"""The LuGre fit by multiple shooting: a simulation-error fit that stays well posed on an
+integrating plant over a long log.
+
+The log is cut into short windows (0.3 s, then 1 s in the joint refinement). Each window is
+simulated by cosim.lugre_sim from its own initial state (q0, qdot0, z0), estimated from the
+measured q (Savitzky-Golay position and velocity, z0 from the quasi-static torque balance)
+and then fitted with the global parameters: a drift or a torque-noise excursion in one
+window does not carry into the next, so the error surface stays smooth however long the log.
+The window states are tied to their estimates by weak priors (qdot0 within ~3 counts per
+smoothing span, z0 within T_c/sigma0), which keeps a window where the axis stands still
+(z0 unobservable) from making the problem singular.
+
+Solver: Levenberg-Marquardt written out here because of the structure: the Jacobian's
+global-parameter columns are dense, each window's three state columns touch only that
+window's rows. All of it comes from ONE vectorised simulation per iteration (rows = windows x
+(1 + parameters + 2): the base run, each global parameter perturbed, every window's qdot0
+perturbed, every window's z0 perturbed; q0 enters linearly). The normal equations (a few
+hundred unknowns) are solved dense. A wall-clock budget bounds every stage: the fit always
+returns, saying whether it converged.
+
+Global parameters, transformed to be unconstrained where they must be positive:
+log T_c, log(T_s/T_c - 1), log qdot_s, log stribeck_exponent (clipped to [0.5, 4]),
+log sigma2, log sigma0, log sigma1, log J (unless fixed), T_offset / T_c(start).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import lugre_sim
+from .identify_log import Log, derivatives, encoder_resolution, smooth_span
+
+PARAMETERS = ("T_c", "T_s", "qdot_s", "stribeck_exponent", "sigma2", "sigma0", "sigma1", "J", "T_offset")
+EXPONENT_BOUNDS = (0.5, 4.0)
+
+
+class Windows:
+    """Consecutive windows of `length` seconds (the tail shorter than one window is dropped)."""
+
+    def __init__(self, log: Log, length: float, every: int = 1):
+        h = log.h
+        L = max(8, int(round(length / h)))
+        n = len(log.time)
+        if n < L + 1:
+            L = n - 1
+        starts = np.arange(0, n - L, L)[::every]
+        self.L, self.h, self.starts = L, h, starts
+        self.idx = starts[None, :] + np.arange(L + 1)[:, None]
+        self.U = log.u[self.idx[:-1]]
+        self.Q = log.q[self.idx]
+        qs, vs, acc = derivatives(log)
+        from scipy.signal import savgol_filter
+        # u smoothed as q is: a closed loop's u jumps with every encoder count.
+        us = savgol_filter(log.u, smooth_span(h), 2, mode="interp")
+        self.q0, self.v0, self.a0, self.u0 = qs[starts], vs[starts], acc[starts], us[starts]
+
+    @property
+    def count(self) -> int:
+        return len(self.starts)
+
+
+def z_estimate(p: dict, w: Windows, v0=None) -> np.ndarray:
+    """z at each window start from the quasi-static torque balance sigma0*z ~ u + T_offset -
+    J*qddot - sigma2*qdot (sigma1*zdot left out), within the bristles' reach +-T_s/sigma0."""
+    v0 = w.v0 if v0 is None else v0
+    z = (w.u0 + p["T_offset"] - p["J"] * w.a0 - p["sigma2"] * v0) / p["sigma0"]
+    return np.clip(z, -p["T_s"] / p["sigma0"], p["T_s"] / p["sigma0"])
+
+
+class Transform:
+    """Global parameters <-> the unconstrained vector x."""
+
+    def __init__(self, fixed_J: float | None, torque_scale: float):
+        self.names = [n for n in PARAMETERS if not (n == "J" and fixed_J is not None)]
+        self.fixed_J = fixed_J
+        self.tscale = torque_scale
+
+    def to_x(self, p: dict) -> np.ndarray:
+        out = []
+        for n in self.names:
+            if n == "T_s":
+                out.append(math.log(max(p["T_s"] / p["T_c"] - 1.0, 1e-9)))
+            elif n == "T_offset":
+                out.append(p["T_offset"] / self.tscale)
+            else:
+                out.append(math.log(p[n]))
+        return np.array(out)
+
+    def clip(self, x: np.ndarray) -> np.ndarray:
+        x = x.copy()
+        i = self.names.index("stribeck_exponent")
+        x[..., i] = np.clip(x[..., i], math.log(EXPONENT_BOUNDS[0]), math.log(EXPONENT_BOUNDS[1]))
+        return x
+
+    def params(self, x: np.ndarray) -> dict:
+        """Parameters from x; x may be (p,) or (p, rows): then every value is a (rows,) array."""
+        v = dict(zip(self.names, x))
+        p = {}
+        for n in self.names:
+            if n == "T_s":
+                continue
+            p[n] = v[n] * self.tscale if n == "T_offset" else np.exp(v[n])
+        p["T_s"] = p["T_c"] * (1.0 + np.exp(v["T_s"]))
+        if self.fixed_J is not None:
+            p["J"] = self.fixed_J if np.ndim(x) == 1 else np.full(np.shape(x)[1:], self.fixed_J)
+        if np.ndim(x) == 1:
+            p = {k: float(val) for k, val in p.items()}
+        return p
+
+    def dp_dx(self, x: np.ndarray) -> np.ndarray:
+        """d(parameters in self.names order)/dx."""
+        p = self.params(x)
+        k = len(self.names)
+        G = np.zeros((k, k))
+        for i, n in enumerate(self.names):
+            if n == "T_s":
+                G[i, self.names.index("T_c")] = p["T_s"]
+                G[i, i] = p["T_s"] - p["T_c"]
+            elif n == "T_offset":
+                G[i, i] = self.tscale
+            else:
+                G[i, i] = p[n]
+        return G
+
+
+@dataclass
+class StageResult:
+    window: float
+    x: np.ndarray
+    nu: np.ndarray           # (windows, 3): q0, qdot0, z0
+    cost: float
+    iterations: int
+    converged: bool
+    reason: str
+    A: np.ndarray | None = None
+    rq: np.ndarray | None = None     # q residual (L + 1, windows), in units of q
+    q_sim: np.ndarray | None = None
+
+
+@dataclass
+class FitState:
+    transform: Transform
+    scale: float                     # residual unit (q)
+    res: float
+    sigma_v: float
+    simulations: int = 0
+    t0: float = field(default_factory=time.perf_counter)
+    log: list = field(default_factory=list)
+
+
+def _simulate_rows(tr: Transform, X: np.ndarray, w: Windows, q0, v0, z0, reps: int) -> np.ndarray:
+    """q of (L + 1, windows * reps): X (p, windows * reps) per row, u tiled `reps` times."""
+    p = tr.params(X)
+    U = np.tile(w.U, (1, reps))
+    Q, _, _ = lugre_sim.simulate(p, U, w.h, q0, v0, z0)
+    return Q
+
+
+def _residual(st: FitState, w: Windows, x, nu, sigma_z):
+    """q residual (L + 1, Nw) / scale and the priors' residuals (2, Nw)."""
+    X = np.repeat(x[:, None], w.count, axis=1)
+    Q = _simulate_rows(st.transform, X, w, nu[:, 0], nu[:, 1], nu[:, 2], 1)
+    st.simulations += 1
+    rq = (Q - w.Q) / st.scale
+    prior = np.vstack([(nu[:, 1] - w.v0) / st.sigma_v, (nu[:, 2] - nu_prior_z(st, w, x)) / sigma_z])
+    return rq, prior, Q
+
+
+def nu_prior_z(st: FitState, w: Windows, x) -> np.ndarray:
+    return z_estimate(st.transform.params(x), w)
+
+
+def _cost(rq, prior) -> float:
+    return 0.5 * float(np.sum(rq ** 2) + np.sum(prior ** 2))
+
+
+def _jacobian(st: FitState, w: Windows, x, nu, sigma_z):
+    """Residuals and their Jacobian blocks from one stacked simulation."""
+    tr, Nw, p = st.transform, w.count, len(x)
+    reps = 1 + p + 2
+    X = np.repeat(x[:, None], Nw * reps, axis=1)
+    steps = np.full(p, 1e-6)
+    for j in range(p):
+        X[j, (1 + j) * Nw:(2 + j) * Nw] += steps[j]
+    dv = 1e-6 * max(float(np.percentile(np.abs(w.v0), 90)), st.sigma_v, 1e-12)
+    zref = tr.params(x)["T_c"] / tr.params(x)["sigma0"]
+    dz = 1e-6 * zref
+    q0 = np.tile(nu[:, 0], reps)
+    v0 = np.tile(nu[:, 1], reps)
+    z0 = np.tile(nu[:, 2], reps)
+    v0[(1 + p) * Nw:(2 + p) * Nw] += dv
+    z0[(2 + p) * Nw:(3 + p) * Nw] += dz
+    Q = _simulate_rows(tr, X, w, q0, v0, z0, reps)
+    st.simulations += reps
+    base = Q[:, :Nw]
+    rq = (base - w.Q) / st.scale
+    Jt = np.stack([(Q[:, (1 + j) * Nw:(2 + j) * Nw] - base) / (steps[j] * st.scale) for j in range(p)], axis=2)
+    Jv = (Q[:, (1 + p) * Nw:(2 + p) * Nw] - base) / (dv * st.scale)
+    Jz = (Q[:, (2 + p) * Nw:(3 + p) * Nw] - base) / (dz * st.scale)
+    zp = nu_prior_z(st, w, x)
+    prior = np.vstack([(nu[:, 1] - w.v0) / st.sigma_v, (nu[:, 2] - zp) / sigma_z])
+    # d(prior_z)/dx: the z estimate moves with the parameters; small, left out (Gauss-Newton
+    # on a prior of fixed centre within an iteration).
+    return rq, prior, Jt, Jv, Jz, base
+
+
+def _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z):
+    """A = J^T J and g = J^T r over [x (p), nu (Nw x 3: q0, qdot0, z0)]."""
+    L1, Nw, p = Jt.shape
+    Jq = np.full((L1, Nw), 1.0 / st.scale)
+    Jn = np.stack([Jq, Jv, Jz], axis=2)                   # (L1, Nw, 3)
+    Att = np.einsum("lwi,lwj->ij", Jt, Jt)
+    Atn = np.einsum("lwi,lwj->wij", Jt, Jn)               # (Nw, p, 3)
+    Ann = np.einsum("lwi,lwj->wij", Jn, Jn)               # (Nw, 3, 3)
+    Ann[:, 1, 1] += 1.0 / st.sigma_v ** 2
+    Ann[:, 2, 2] += 1.0 / sigma_z ** 2
+    gt = np.einsum("lwi,lw->i", Jt, rq)
+    gn = np.einsum("lwi,lw->wi", Jn, rq)
+    gn[:, 1] += prior[0] / st.sigma_v
+    gn[:, 2] += prior[1] / sigma_z
+    N = p + 3 * Nw
+    A = np.zeros((N, N))
+    A[:p, :p] = Att
+    for k in range(Nw):
+        s = slice(p + 3 * k, p + 3 * k + 3)
+        A[:p, s] = Atn[k]
+        A[s, :p] = Atn[k].T
+        A[s, s] = Ann[k]
+    g = np.concatenate([gt, gn.reshape(-1)])
+    return A, g
+
+
+def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: float,
+              max_iterations: int = 40, nu: np.ndarray | None = None, say=None,
+              free_globals: bool = True, every: int = 1) -> StageResult:
+    """Levenberg-Marquardt on the global parameters and every window's state."""
+    tr = st.transform
+    w = Windows(log, window, every)
+    p0 = tr.params(x)
+    sigma_z = p0["T_s"] / p0["sigma0"]
+    if nu is None:
+        nu = np.column_stack([w.q0, w.v0, z_estimate(p0, w)])
+    lam = 1e-3
+    nu = best_window_states(st, w, x, nu)
+    rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
+    cost = _cost(rq, prior)
+    converged, reason, it = False, "iteration limit", 0
+    A = None
+    p = len(x)
+    while it < max_iterations:
+        it += 1
+        A, g = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+        if not free_globals:  # the window states only (the globals held)
+            A[:p, :] = 0.0
+            A[:, :p] = 0.0
+            A[:p, :p] = np.eye(p)
+            g[:p] = 0.0
+        d = np.diag(A).copy()
+        d = np.maximum(d, 1e-12 * max(float(d.max()), 1e-300))
+        accepted = False
+        while lam < 1e12:
+            if time.perf_counter() > deadline:
+                break
+            try:
+                step = -np.linalg.solve(A + lam * np.diag(d), g)
+            except np.linalg.LinAlgError:
+                lam *= 10
+                continue
+            x_new = tr.clip(x + step[:p])
+            nu_new = nu + step[p:].reshape(-1, 3)
+            pn = tr.params(x_new)
+            zmax = pn["T_s"] / pn["sigma0"]  # the bristles' reach: |z| <= g/sigma0 <= T_s/sigma0
+            nu_new[:, 2] = np.clip(nu_new[:, 2], -zmax, zmax)
+            rq_n, prior_n, _ = _residual(st, w, x_new, nu_new, sigma_z)
+            cost_n = _cost(rq_n, prior_n) if np.all(np.isfinite(rq_n)) else np.inf
+            if cost_n < cost:
+                accepted = True
+                break
+            lam *= 4.0
+        if not accepted:
+            if time.perf_counter() > deadline:
+                reason = "computation budget spent"
+            else:
+                # No decrease at any damping: a minimum (to the resolution of the simulation).
+                converged, reason = True, "no further decrease"
+            break
+        decrease = (cost - cost_n) / max(cost, 1e-300)
+        small_step = free_globals and float(np.max(np.abs(step[:p]))) < 1e-5
+        x, nu, cost = x_new, nu_new, cost_n
+        lam = max(lam / 3.0, 1e-9)
+        if say is not None:
+            say(f"  window {window:g} s, iteration {it}: cost {cost:.6g}, damping {lam:.1e}, "
+                f"{time.perf_counter() - st.t0:.1f} s")
+        if time.perf_counter() > deadline:
+            reason = "computation budget spent"
+            rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
+            A, _ = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+            break
+        rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
+        if decrease < 1e-7 or small_step:
+            converged, reason = True, "converged"
+            A, _ = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+            break
+    return StageResult(window, x, nu, cost, it, converged, reason, A, rq * st.scale, base)
+
+
+def best_window_states(st: FitState, w: Windows, x, nu) -> np.ndarray:
+    """Each window's z0 chosen from (its estimate, 0, +-T_s/(2 sigma0), +-T_s/sigma0) by the
+    q error over the window: where the axis sticks and slips the simulation depends strongly
+    on z0 and the quasi-static estimate can be far off."""
+    tr, Nw = st.transform, w.count
+    p = tr.params(x)
+    zmax = p["T_s"] / p["sigma0"]
+    options = [nu[:, 2], np.zeros(Nw)] + [np.full(Nw, f * zmax) for f in (-1.0, -0.5, 0.5, 1.0)]
+    K = len(options)
+    X = np.repeat(x[:, None], Nw * K, axis=1)
+    Q = _simulate_rows(tr, X, w, np.tile(nu[:, 0], K), np.tile(nu[:, 1], K), np.concatenate(options), K)
+    st.simulations += K
+    err = Q - np.tile(w.Q, (1, K))
+    err = err - err.mean(axis=0, keepdims=True)
+    cost = np.where(np.isfinite(err), err, 1e6) ** 2
+    cost = cost.sum(axis=0).reshape(K, Nw)
+    best = np.argmin(cost, axis=0)
+    out = nu.copy()
+    out[:, 2] = np.stack(options)[best, np.arange(Nw)]
+    return out
+
+
+def grid_start(st: FitState, log: Log, start: dict, window: float, say=None, keep: int = 3) -> list:
+    """The best of a grid over (qdot_s, T_s/T_c, pre-sliding distance T_c/sigma0), every
+    candidate simulated in one stacked run with the window states from the estimates."""
+    tr = st.transform
+    w = Windows(log, window, 2)
+    _, v, _ = derivatives(log)
+    moving = np.abs(v) > 0
+    speeds = np.abs(v[moving]) if moving.any() else np.array([1e-3])
+    vs_grid = np.geomspace(max(np.percentile(speeds, 10), 1e-9), max(np.percentile(speeds, 90), 2e-9), 5)
+    ratio_grid = (1.15, 1.5, 2.2)
+    res = st.res if st.res > 0 else 1e-4 * max(float(np.std(log.q)), 1e-12)
+    dist_grid = res * np.geomspace(1.0, 100.0, 5)
+    cands = []
+    for vs in vs_grid:
+        for ratio in ratio_grid:
+            for dist in dist_grid:
+                s0 = start["T_c"] / dist
+                cands.append({**start, "qdot_s": vs, "T_s": ratio * start["T_c"], "sigma0": s0,
+                              "sigma1": math.sqrt(s0 * start["J"]), "stribeck_exponent": 2.0})
+    K, Nw = len(cands), w.count
+    # Every candidate with each window's z0 from 5 options (see best_window_states); the
+    # candidate's cost takes each window's best option.
+    zf = (None, 0.0, -0.5, 0.5, 1.0, -1.0)
+    X, Z0 = [], []
+    for f in zf:
+        for c in cands:
+            X.append(np.repeat(tr.to_x(c)[:, None], Nw, axis=1))
+            Z0.append(z_estimate(c, w) if f is None else np.full(Nw, f * c["T_s"] / c["sigma0"]))
+    R = len(zf) * K
+    Q = _simulate_rows(tr, np.concatenate(X, axis=1), w, np.tile(w.q0, R), np.tile(w.v0, R), np.concatenate(Z0), R)
+    st.simulations += R
+    err = (Q - np.tile(w.Q, (1, R))) / st.scale
+    # Each window's q0 is free in the fit: judge the candidates after removing each window's mean.
+    err = err - err.mean(axis=0, keepdims=True)
+    cost = np.sum(np.where(np.isfinite(err), err, 1e6) ** 2, axis=0).reshape(len(zf), K, Nw)
+    cost = cost.min(axis=0).sum(axis=1)
+    order = np.argsort(cost)
+    picked = []
+    for i in order:  # the best candidates, no two with the same sigma0 and qdot_s
+        c = cands[int(i)]
+        if all(not (c["sigma0"] == cands[j]["sigma0"] and c["qdot_s"] == cands[j]["qdot_s"]) for j in picked):
+            picked.append(int(i))
+        if len(picked) == keep:
+            break
+    if say is not None:
+        say(f" start grid ({K} candidates x 6 bristle states per window), the best: " + "; ".join(
+            f"qdot_s {cands[i]['qdot_s']:.3g}, T_s/T_c {cands[i]['T_s'] / cands[i]['T_c']:.3g}, "
+            f"sigma0 {cands[i]['sigma0']:.4g}" for i in picked))
+    return [tr.to_x(cands[i]) for i in picked]
+
+
+def covariance(st: FitState, r: StageResult) -> tuple[np.ndarray, float, float]:
+    """Covariance of the global parameters (names order), the residual variance used and the
+    lag-1 correlation of the residual. The variance is the residual's own (so it holds the
+    model error as well as the quantisation and noise), inflated by (1 + rho)/(1 - rho) for the
+    correlation of the residual within windows (AR(1) reading)."""
+    p = len(r.x)
+    rq = r.rq / st.scale
+    m = rq.size
+    dof = max(1, m - p - 3 * rq.shape[1])
+    s2 = float(np.sum(rq ** 2)) / dof
+    a, b = rq[:-1].ravel(), rq[1:].ravel()
+    rho = float(np.corrcoef(a, b)[0, 1]) if np.std(a) > 0 and np.std(b) > 0 else 0.0
+    rho = min(max(rho, 0.0), 0.995)
+    s2 *= (1 + rho) / (1 - rho)
+    try:
+        inv = np.linalg.inv(r.A)
+    except np.linalg.LinAlgError:
+        inv = np.linalg.pinv(r.A)
+    cov_x = s2 * inv[:p, :p]
+    G = st.transform.dp_dx(r.x)
+    return G @ cov_x @ G.T, s2 * st.scale ** 2, rho
