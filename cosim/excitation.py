@@ -148,6 +148,8 @@ CL_SEGMENTS = 8                 # speeds, log-spaced across the range
 CL_HOLD = 1.0                   # s at each constant speed, each direction
 CL_ACCELERATION = 2.0           # rad/s2: the ramps between speeds (reversals take 2 v / a)
 CL_PRESLIDING = 5e-4            # rad: amplitude of the small motions (a few encoder counts)
+# A linear axis (m/s, m/s2, m): Stribeck velocities of 0.5-5 mm/s, a 1 um encoder.
+CL_LINEAR = dict(speeds=(1e-4, 0.05), acceleration=0.1, presliding=5e-6)
 
 
 def closed_loop_pieces(speeds=CL_SPEEDS, segments: int = CL_SEGMENTS, hold: float = CL_HOLD,

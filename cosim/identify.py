@@ -115,9 +115,12 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
     x, nu = best.x, None
     result = None
     for i, win in enumerate(windows):
-        stage_deadline = t0 + budget * (0.7 if i < len(windows) - 1 else 1.0)
-        stage_deadline = max(stage_deadline, time.perf_counter() + 0.02 * budget)
-        result = F.run_stage(st, log, x, win, stage_deadline, say=lambda m: _say(progress, m))
+        # The short windows bring the parameters close (at most 15 iterations, 70 % of the
+        # budget); the joint refinement on the longer ones takes the rest.
+        last = i == len(windows) - 1
+        stage_deadline = max(t0 + budget * (1.0 if last else 0.7), time.perf_counter() + 0.02 * budget)
+        result = F.run_stage(st, log, x, win, stage_deadline, max_iterations=40 if last else 15,
+                             say=lambda m: _say(progress, m))
         x = result.x
         p = tr.params(x)
         stages.append((f"multiple shooting, {win:g} s windows", dict(p), result.reason))
@@ -236,7 +239,12 @@ def identify_and_validate(log, J: float | None = None, axis: str = "rotary", hol
     return fit
 
 
-def figure(fit: Fit, log, path) -> Path:
+def validation_figure(log, fit: Fit, path, title: str = "") -> Path:
+    """The figure of `figure` (cosim.study calls it by this name)."""
+    return figure(fit, log, path, title)
+
+
+def figure(fit: Fit, log, path, title: str = "") -> Path:
     """Both models against the measurement (held-out data when there is some)."""
     from . import identify_validate as V
     base = {k: fit.baseline[k] for k in ("J", "F_v", "F_c", "T_offset")}
@@ -249,7 +257,7 @@ def figure(fit: Fit, log, path) -> Path:
         validation, _ = V.simulation_errors(vt["log"], fit.params, base)
     what = "held-out data" if vt["held_out"] else "the training log (no held-out data given)"
     return V.figure(vt["log"], validation, vt["traces"], path, unit=UNITS[fit.axis]["position"],
-                    title=f"Measured q against LuGre (identified) and Coulomb + viscous + offset, on {what}")
+                    title=title or f"Measured q against LuGre (identified) and Coulomb + viscous + offset, on {what}")
 
 
 def run_plant(params: dict, time_, u, encoder_counts: int = 40_000, J: float = DEFAULT_J,
@@ -275,35 +283,41 @@ def run_plant(params: dict, time_, u, encoder_counts: int = 40_000, J: float = D
     return {"time": time_, "u": u, "q": q[:, 0], "q_true": q[:, 1]}
 
 
-# ---- identify, then control (issue 12, part 5) -------------------------------------------
+# ---- identify, then control (issue 12, part 5; issue 19: from a closed-loop log) ---------------
 
-# The experimenter's rough guess of the case-2 plant's break-away torque (the true T_s is 0.22).
-CASE2_TORQUE_SCALE = 0.25
+CASE2_TORQUE_SCALE = 0.25   # kept for callers of the open-loop design (the study no longer uses it)
 
 
 def case2_plant() -> dict:
-    """The seven friction parameters of the paper's case-2 plant (defaults, CASE2_FACTORS)."""
+    """The friction parameters of the paper's case-2 plant (defaults, CASE2_FACTORS), its J and
+    T_offset 0."""
     from .loop import case_parameters
     from .fmu import start_values
     defaults = start_values(PLANT_FMU)
-    return {k: float({**defaults, **case_parameters(2)}[k]) for k in PARAMETERS}
+    out = {k: float({**defaults, **case_parameters(2)}[k]) for k in FRICTION + ("J",)}
+    out["T_offset"] = 0.0
+    return out
 
 
 def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_counts: int = 40_000,
-                          torque_scale: float = CASE2_TORQUE_SCALE, J: float = DEFAULT_J, progress=None) -> dict:
-    """Identifies the case-2 plant from the designed experiment (q from the encoder), then runs
-    SOB on the case-2 plant with the identified parameters as the controller's nominal model,
+                          J: float | None = None, progress=None, budget: float = DEFAULT_BUDGET) -> dict:
+    """Identifies the case-2 plant from a closed-loop log (the controller FMU in mode 0, SMC,
+    tracking the closed-loop design of cosim.excitation on the case-2 plant FMU, q from the
+    encoder; no guess of the friction needed), J identified unless given, then runs SOB on the
+    case-2 plant with the identified parameters (and J) as the controller's nominal model,
     beside SOB on case 1 and on case 2 with the nominal (paper) model.
 
     Returns {"true", "fit", "log", "runs": {"case1": Run, "case2_nominal": Run,
     "case2_identified": Run}, "ratio": RMS e identified / RMS e case 1}."""
     from . import excitation as X
     from . import study as S
+    from .identify_closed_loop import run_closed_loop
     true = case2_plant()
-    t, u, _ = X.design(torque_scale, step)
-    log = run_plant(true, t, u, encoder_counts=encoder_counts, J=J)
-    fit = identify(log, J=J, progress=progress)
-    nominal = {"J": J, **fit.params}
+    design = X.closed_loop_design(step)
+    plant = {k: true[k] for k in FRICTION + ("J",)}
+    log = run_closed_loop(design, plant, mode=0, encoder_counts=encoder_counts)
+    fit = identify(log, J=J, progress=progress, budget=budget)
+    nominal = {k: fit.params[k] for k in FRICTION + ("J",)}
     runs = {"case1": S.run_scenario(1, 1, stop=stop, step=step),
             "case2_nominal": S.run_scenario(1, 2, stop=stop, step=step),
             "case2_identified": S.run_scenario(1, 2, stop=stop, step=step, controller_values=nominal)}
@@ -311,14 +325,21 @@ def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_count
     return {"true": true, "fit": fit, "log": log, "runs": runs, "ratio": ratio}
 
 
+def _error_text(k, true, found) -> str:
+    if true[k] == 0:
+        return f"{found[k]:+.2e} (abs)"
+    return f"{100 * (found[k] / true[k] - 1):+.3f}"
+
+
 def identify_then_control_markdown(result: dict, stop: float) -> str:
     fit, true = result["fit"], result["true"]
-    intro = (f"Identify, then control: the case-2 plant (friction doubled) identified from the designed open-loop "
-             f"experiment (torque scale {CASE2_TORQUE_SCALE:g} N.m, q from a 40000-count encoder, "
-             f"{len(result['log']['time'])} samples, {fit.wall:.1f} s, {fit.simulations} plant simulations), then SOB "
+    intro = (f"Identify, then control: the case-2 plant (friction doubled) identified from a closed-loop log "
+             f"(SMC tracking the closed-loop design, q from a 40000-count encoder, {len(result['log']['time'])} "
+             f"samples; J and T_offset identified; {fit.wall:.1f} s, {fit.simulations} window simulations"
+             f"{'; warnings: ' + '; '.join(fit.problems) if fit.problems else ''}), then SOB "
              f"on the case-2 plant with the identified parameters as the controller's nominal model "
              f"(Gauss-Seidel, computation_delay 0, 0-{stop:g} s). ratio: RMS e over case 1's.")
-    rows = [[k, f"{true[k]:.5g}", f"{fit.params[k]:.5g}", f"{100 * (fit.params[k] / true[k] - 1):+.3f}",
+    rows = [[k, f"{true[k]:.5g}", f"{fit.params[k]:.5g}", _error_text(k, true, fit.params),
              f"[{fit.ci95[k][0]:.5g}, {fit.ci95[k][1]:.5g}]"] for k in PARAMETERS]
     from .study import markdown_table
     t1 = markdown_table(["parameter", "true", "identified", "error [%]", "95 % interval"], rows, text_columns=1)

@@ -64,10 +64,13 @@ def _design(args, parser) -> int:
     if args.closed_loop:
         if not 0 < args.sample_period <= 0.01:
             parser.error("--sample-period must be in (0, 0.01] s")
-        path = X.write_closed_loop_csv(args.design, args.sample_period)
-        d = X.closed_loop_design(args.sample_period)
-        print(f"closed-loop design: {len(d['time'])} samples, {d['time'][-1]:.1f} s at {args.sample_period * 1e3:g} ms, "
-              f"q_ref {d['q_ref'].min():.3g}..{d['q_ref'].max():.3g} rad -> {path}", file=sys.stderr)
+        kw = X.CL_LINEAR if args.axis == "linear" else {}
+        path = X.write_closed_loop_csv(args.design, args.sample_period, **kw)
+        d = X.closed_loop_design(args.sample_period, **kw)
+        unit = "m" if args.axis == "linear" else "rad"
+        print(f"closed-loop design ({args.axis}): {len(d['time'])} samples, {d['time'][-1]:.1f} s at "
+              f"{args.sample_period * 1e3:g} ms, q_ref {d['q_ref'].min():.3g}..{d['q_ref'].max():.3g} {unit} -> {path}",
+              file=sys.stderr)
         return 0
     scale = X.DEFAULT_TORQUE_SCALE if args.torque_scale is None else args.torque_scale
     if not scale > 0 or not args.sample_period > 0:

@@ -289,7 +289,7 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
                 converged, reason = True, "no further decrease"
             break
         decrease = (cost - cost_n) / max(cost, 1e-300)
-        small_step = free_globals and float(np.max(np.abs(step[:p]))) < 1e-5
+        small_step = free_globals and float(np.max(np.abs(step[:p]))) < 1e-4
         x, nu, cost = x_new, nu_new, cost_n
         lam = max(lam / 3.0, 1e-9)
         if say is not None:
@@ -301,7 +301,7 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
             A, _ = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
             break
         rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
-        if decrease < 1e-7 or small_step:
+        if decrease < 1e-6 or small_step:
             converged, reason = True, "converged"
             A, _ = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
             break
@@ -330,9 +330,51 @@ def best_window_states(st: FitState, w: Windows, x, nu) -> np.ndarray:
     return out
 
 
+def steady_state_fit(log: Log, start: dict) -> dict | None:
+    """T_c, T_s, qdot_s, stribeck_exponent, sigma2 and T_offset from the steady-state friction
+    curve: u + T_offset - J*qddot = sign(v)*G(v) + sigma2*v on the sliding samples (smoothed u,
+    q; J from the baseline), soft-L1 robust least squares (the samples where the bristles lag,
+    after reversals, are outliers of this static model), multi-start over qdot_s and the
+    exponent. On a closed-loop log the constant-velocity segments make this the Stribeck curve
+    itself; it is a start for the simulation fit, None when too few samples slide."""
+    from scipy.optimize import least_squares
+    from scipy.signal import savgol_filter
+    from .identify_baseline import moving_speed
+    _, v, a = derivatives(log)
+    us = savgol_filter(log.u, smooth_span(log.h), 2, mode="interp")
+    sel = np.abs(v) > moving_speed(log, v)
+    if sel.sum() < 50:
+        return None
+    v, F = v[sel], us[sel] - start["J"] * a[sel]
+    Tc0 = start["T_c"]
+
+    def model(x):
+        Tc, Ts, vs, ex, s2 = np.exp(x[0]), np.exp(x[0]) * (1 + np.exp(x[1])), np.exp(x[2]), np.exp(x[3]), np.exp(x[4])
+        G = Tc + (Ts - Tc) * np.exp(-(np.abs(v) / vs) ** ex)
+        return np.sign(v) * G + s2 * v - x[5] * Tc0
+
+    best = None
+    vmax = float(np.percentile(np.abs(v), 95))
+    for vs in np.geomspace(np.percentile(np.abs(v), 5), np.percentile(np.abs(v), 70), 4):
+        for ex in (1.0, 2.0):
+            x0 = [math.log(Tc0), math.log(0.3), math.log(vs), math.log(ex),
+                  math.log(max(start["sigma2"], 1e-3 * Tc0 / max(vmax, 1e-12))), start["T_offset"] / Tc0]
+            r = least_squares(lambda x: (model(x) - F) / Tc0, x0, loss="soft_l1", f_scale=0.02,
+                              bounds=([-np.inf, -12, -np.inf, math.log(EXPONENT_BOUNDS[0]), -np.inf, -np.inf],
+                                      [np.inf, 5, np.inf, math.log(EXPONENT_BOUNDS[1]), np.inf, np.inf]))
+            if best is None or r.cost < best.cost:
+                best = r
+    x = best.x
+    Tc = float(np.exp(x[0]))
+    return {"T_c": Tc, "T_s": Tc * (1 + float(np.exp(x[1]))), "qdot_s": float(np.exp(x[2])),
+            "stribeck_exponent": float(np.exp(x[3])), "sigma2": float(np.exp(x[4])),
+            "T_offset": float(x[5] * Tc0), "J": start["J"]}
+
+
 def grid_start(st: FitState, log: Log, start: dict, window: float, say=None, keep: int = 3) -> list:
-    """The best of a grid over (qdot_s, T_s/T_c, pre-sliding distance T_c/sigma0), every
-    candidate simulated in one stacked run with the window states from the estimates."""
+    """The best of a grid over (qdot_s, T_s/T_c, pre-sliding distance T_c/sigma0) around the
+    baseline, and over the pre-sliding distance around the steady-state fit, every candidate
+    simulated in one stacked run with the window states from the estimates."""
     tr = st.transform
     w = Windows(log, window, 2)
     _, v, _ = derivatives(log)
@@ -349,6 +391,14 @@ def grid_start(st: FitState, log: Log, start: dict, window: float, say=None, kee
                 s0 = start["T_c"] / dist
                 cands.append({**start, "qdot_s": vs, "T_s": ratio * start["T_c"], "sigma0": s0,
                               "sigma1": math.sqrt(s0 * start["J"]), "stribeck_exponent": 2.0})
+    static = steady_state_fit(log, start)
+    if static is not None:
+        if say is not None:
+            say(" steady-state friction curve: " + ", ".join(f"{k} {v:.4g}" for k, v in static.items()))
+        for dist in res * np.geomspace(1.0, 100.0, 9):
+            s0 = static["T_c"] / dist
+            for zeta in (0.5, 1.5):
+                cands.append({**static, "sigma0": s0, "sigma1": zeta * math.sqrt(s0 * static["J"])})
     K, Nw = len(cands), w.count
     # Every candidate with each window's z0 from 5 options (see best_window_states); the
     # candidate's cost takes each window's best option.
