@@ -144,8 +144,8 @@ def write_design_csv(path, torque_scale: float = DEFAULT_TORQUE_SCALE, sample_pe
 
 # Rotary defaults (rad/s, rad); a linear axis passes its own (m/s, m).
 CL_SPEEDS = (0.002, 1.0)        # slowest and fastest constant-velocity segment
-CL_SEGMENTS = 8                 # speeds, log-spaced across the range
-CL_HOLD = 1.0                   # s at each constant speed, each direction
+CL_SEGMENTS = 12                # speeds, log-spaced across the range
+CL_HOLD = 1.5                   # s at each constant speed, each direction
 CL_ACCELERATION = 2.0           # rad/s2: the ramps between speeds (reversals take 2 v / a)
 CL_PRESLIDING = 5e-4            # rad: amplitude of the small motions (a few encoder counts)
 # A linear axis (m/s, m/s2, m): Stribeck velocities of 0.5-5 mm/s, a 1 um encoder.

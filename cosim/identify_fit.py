@@ -139,6 +139,7 @@ class StageResult:
     A: np.ndarray | None = None
     rq: np.ndarray | None = None     # q residual (L + 1, windows), in units of q
     q_sim: np.ndarray | None = None
+    scores: np.ndarray | None = None  # (unknowns, windows): each window's gradient J_w^T r_w
 
 
 @dataclass
@@ -231,7 +232,11 @@ def _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z):
         A[s, :p] = Atn[k].T
         A[s, s] = Ann[k]
     g = np.concatenate([gt, gn.reshape(-1)])
-    return A, g
+    S = np.zeros((N, Nw))
+    S[:p] = np.einsum("lwi,lw->iw", Jt, rq)
+    for k in range(Nw):
+        S[p + 3 * k:p + 3 * k + 3, k] = gn[k]
+    return A, g, S
 
 
 def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: float,
@@ -249,11 +254,11 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
     rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
     cost = _cost(rq, prior)
     converged, reason, it = False, "iteration limit", 0
-    A = None
+    A = S = None
     p = len(x)
     while it < max_iterations:
         it += 1
-        A, g = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+        A, g, _ = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
         if not free_globals:  # the window states only (the globals held)
             A[:p, :] = 0.0
             A[:, :p] = 0.0
@@ -298,14 +303,16 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
         if time.perf_counter() > deadline:
             reason = "computation budget spent"
             rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
-            A, _ = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+            A, _, S = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
             break
         rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
         if decrease < 1e-6 or small_step:
             converged, reason = True, "converged"
-            A, _ = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+            A, _, S = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
             break
-    return StageResult(window, x, nu, cost, it, converged, reason, A, rq * st.scale, base)
+    if S is None:
+        A, _, S = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+    return StageResult(window, x, nu, cost, it, converged, reason, A, rq * st.scale, base, S)
 
 
 def best_window_states(st: FitState, w: Windows, x, nu) -> np.ndarray:
@@ -432,14 +439,20 @@ def grid_start(st: FitState, log: Log, start: dict, window: float, say=None, kee
 
 
 def covariance(st: FitState, r: StageResult) -> tuple[np.ndarray, float, float]:
-    """Covariance of the global parameters (names order), the residual variance used and the
-    lag-1 correlation of the residual. The variance is the residual's own (so it holds the
-    model error as well as the quantisation and noise), inflated by (1 + rho)/(1 - rho) for the
-    correlation of the residual within windows (AR(1) reading)."""
+    """Covariance of the global parameters (names order), the residual variance and the lag-1
+    correlation of the residual.
+
+    Two estimates, the larger variance of each parameter kept: (1) the classical one, the
+    residual's own variance (so the model error is in it, not only the quantisation and the
+    noise) times the inverse normal matrix, inflated by (1 + rho)/(1 - rho) for the residual's
+    lag-1 correlation; (2) the window-clustered sandwich A^-1 (sum_w s_w s_w^T) A^-1 from each
+    window's gradient s_w, which holds whatever correlation a torque noise or a model error
+    puts into a window's residual (windows as independent clusters)."""
     p = len(r.x)
     rq = r.rq / st.scale
+    Nw = rq.shape[1]
     m = rq.size
-    dof = max(1, m - p - 3 * rq.shape[1])
+    dof = max(1, m - p - 3 * Nw)
     s2 = float(np.sum(rq ** 2)) / dof
     a, b = rq[:-1].ravel(), rq[1:].ravel()
     rho = float(np.corrcoef(a, b)[0, 1]) if np.std(a) > 0 and np.std(b) > 0 else 0.0
@@ -449,6 +462,12 @@ def covariance(st: FitState, r: StageResult) -> tuple[np.ndarray, float, float]:
         inv = np.linalg.inv(r.A)
     except np.linalg.LinAlgError:
         inv = np.linalg.pinv(r.A)
-    cov_x = s2 * inv[:p, :p]
+    cov_classic = s2 * inv[:p, :p]
+    M = inv[:p] @ r.scores
+    cov_sandwich = (M @ M.T) * Nw / max(Nw - p, 1)
+    d = np.sqrt(np.maximum(np.diag(cov_classic), np.diag(cov_sandwich)))
+    dc = np.sqrt(np.maximum(np.diag(cov_classic), 1e-300))
+    # The classical correlation structure, scaled to the larger variances.
+    cov_x = cov_classic / np.outer(dc, dc) * np.outer(d, d)
     G = st.transform.dp_dx(r.x)
     return G @ cov_x @ G.T, s2 * st.scale ** 2, rho

@@ -128,8 +128,10 @@ def test_identify_independent_closed_loop_logs(name):
 
 
 def test_identify_one_millisecond_log():
+    """25 s at 1 ms: the closed-loop design with 8 speeds held 0.3 s (26 s, cut at 25)."""
     true = G.SETS["heavy"]
-    log = G.closed_loop_log(true, 0.001, stop=25.0, seed=3)
+    design = X.closed_loop_design(0.001, segments=8, hold=0.3)
+    log = G.closed_loop_log(true, 0.001, design=design, stop=25.0, seed=3)
     fit = I.identify(log, budget=BUDGET)
     assert_within_targets(true, fit.params, "heavy at 1 ms")
     assert not fit.problems, fit.problems
@@ -148,8 +150,9 @@ def test_cogging_torque_is_reported_as_unexplained(tmp_path):
 
 
 def test_linear_axis():
-    """100 kg, 20 N of Coulomb friction, a 1 um encoder: the same equations in N, m, kg."""
-    true = dict(T_c=20.0, T_s=26.0, qdot_s=1.5e-3, stribeck_exponent=2.0, sigma2=200.0, sigma0=2e6, sigma1=1e4,
+    """100 kg, 20 N of Coulomb friction (a pre-sliding distance of 40 um, rolling guides), a 1 um
+    encoder, a white force noise of 0.2 N: the same equations in N, m, kg."""
+    true = dict(T_c=20.0, T_s=26.0, qdot_s=1.5e-3, stribeck_exponent=2.0, sigma2=200.0, sigma0=5e5, sigma1=7e3,
                 J=100.0, T_offset=4.0)
     design = X.closed_loop_design(0.004, **X.CL_LINEAR)
     log = G.closed_loop_log(true, 0.004, resolution=1e-6, noise=0.2, design=design)
