@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from . import identify_fit as F
+from . import lugre_sim
 from .identify_baseline import fit_baseline
 from .identify_log import Log, as_log, encoder_resolution, read_log, smooth_span, write_log  # noqa: F401 (API)
 from .loop import PLANT_FMU
@@ -100,15 +101,23 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
     st = F.FitState(tr, scale=scale, res=res, sigma_v=3 * scale / (smooth_span(log.h) * log.h), t0=t0)
     start = {"T_c": 0.9 * base["F_c"], "sigma2": max(base["F_v"], 1e-3 * base["F_c"] / max(1e-9, float(np.max(np.abs(np.diff(log.q)))) / log.h)),
              "J": base["J"] if J is None else J, "T_offset": base["T_offset"]}
-    starts = F.grid_start(st, log, start, windows[0], lambda m: _say(progress, "stage 2," + m))
+    # The steady rows (F.steady_points), weighted by the scatter of u about the steady-state fit.
+    static = F.steady_state_fit(log, start)
+    steady = F.steady_points(log)
+    if static is not None and steady is not None:
+        r = lugre_sim.steady_friction(static, steady["v"]) + static["J"] * steady["a"] - steady["u"] - static["T_offset"]
+        steady["sigma"] = max(1.4826 * float(np.median(np.abs(r - np.median(r)))), 1e-6 * static["T_c"])
+        st.steady = steady
+        _say(progress, f"stage 2, {len(steady['v'])} steady-sliding points, torque scatter {steady['sigma']:.3g}")
+    starts = F.grid_start(st, log, start, windows[0], lambda m: _say(progress, "stage 2," + m), keep=5)
     stages, problems = [], []
     # A few iterations from each of the best grid points (the cost has local minima where
     # the stick-slip of a window depends on sigma0), then on from the best.
     trials = []
     for k, xs in enumerate(starts):
-        # Every other window: the trials need the ranking, not the precision.
-        trial_deadline = t0 + (0.15 + 0.1 * k) * budget
-        r = F.run_stage(st, log, xs, windows[0], trial_deadline, max_iterations=4, every=2)
+        # Every third window: the trials need the ranking, not the precision.
+        trial_deadline = t0 + (0.15 + 0.06 * k) * budget
+        r = F.run_stage(st, log, xs, windows[0], trial_deadline, max_iterations=4, every=3)
         trials.append(r)
         _say(progress, f"stage 2, start {k + 1}: cost {r.cost:.6g} after {r.iterations} iterations")
     best = min(trials, key=lambda r: r.cost)
@@ -120,7 +129,7 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
         last = i == len(windows) - 1
         stage_deadline = max(t0 + budget * (1.0 if last else 0.7), time.perf_counter() + 0.02 * budget)
         result = F.run_stage(st, log, x, win, stage_deadline, max_iterations=40 if last else 15,
-                             say=lambda m: _say(progress, m))
+                             say=lambda m: _say(progress, m), robust=last)
         x = result.x
         p = tr.params(x)
         stages.append((f"multiple shooting, {win:g} s windows", dict(p), result.reason))

@@ -57,6 +57,7 @@ class Windows:
         # u smoothed as q is: a closed loop's u jumps with every encoder count.
         us = savgol_filter(log.u, smooth_span(h), 2, mode="interp")
         self.q0, self.v0, self.a0, self.u0 = qs[starts], vs[starts], acc[starts], us[starts]
+        self.weight = np.ones(len(starts))  # sqrt of each window's weight in the cost
 
     @property
     def count(self) -> int:
@@ -148,6 +149,7 @@ class FitState:
     scale: float                     # residual unit (q)
     res: float
     sigma_v: float
+    steady: dict | None = None       # steady-state friction points: v, u, a, sigma (see steady_points)
     simulations: int = 0
     t0: float = field(default_factory=time.perf_counter)
     log: list = field(default_factory=list)
@@ -166,13 +168,83 @@ def _residual(st: FitState, w: Windows, x, nu, sigma_z):
     X = np.repeat(x[:, None], w.count, axis=1)
     Q = _simulate_rows(st.transform, X, w, nu[:, 0], nu[:, 1], nu[:, 2], 1)
     st.simulations += 1
-    rq = (Q - w.Q) / st.scale
+    rq = (Q - w.Q) / st.scale * w.weight
     prior = np.vstack([(nu[:, 1] - w.v0) / st.sigma_v, (nu[:, 2] - nu_prior_z(st, w, x)) / sigma_z])
     return rq, prior, Q
 
 
 def nu_prior_z(st: FitState, w: Windows, x) -> np.ndarray:
     return z_estimate(st.transform.params(x), w)
+
+
+def steady_points(log: Log, min_points: int = 20) -> dict | None:
+    """Points of steady sliding (see steady_state_fit), one per 0.2 s (about independent), as
+    extra rows of the fit: on a constant-velocity segment a short window's q hardly tells the
+    friction level (its free qdot0 absorbs it), while the average torque over the segment
+    does. Their weight: the scatter of u over the points after the steady-state fit."""
+    from scipy.ndimage import uniform_filter1d
+    from scipy.signal import savgol_filter
+    from .identify_baseline import moving_speed
+    _, v, a = derivatives(log)
+    us = savgol_filter(log.u, smooth_span(log.h), 2, mode="interp")
+    n = max(3, int(round(0.2 / log.h)))
+    vm = uniform_filter1d(v, n)
+    vs2 = np.maximum(uniform_filter1d(v * v, n) - vm ** 2, 0.0)
+    steady = (np.abs(v) > moving_speed(log, v)) & (np.sqrt(vs2) < 0.05 * np.abs(vm)) & (np.sign(vm) == np.sign(v))
+    idx = np.flatnonzero(steady)
+    if idx.size == 0:
+        return None
+    # One point per run of n samples.
+    keep = [idx[0]]
+    for k in idx[1:]:
+        if k - keep[-1] >= n:
+            keep.append(k)
+    keep = np.array(keep)
+    if keep.size < min_points:
+        return None
+    return {"v": vm[keep], "u": uniform_filter1d(us, n)[keep], "a": uniform_filter1d(a, n)[keep], "sigma": None}
+
+
+def _steady_residual(st: FitState, x) -> np.ndarray | None:
+    """(steady-state friction + J a - u - T_offset) / sigma at the steady points."""
+    if st.steady is None:
+        return None
+    p = st.transform.params(x)
+    sp = st.steady
+    r = lugre_sim.steady_friction(p, sp["v"]) + p["J"] * sp["a"] - sp["u"] - p["T_offset"]
+    return r / sp["sigma"]
+
+
+def _steady_terms(st: FitState, x):
+    """Residual and Jacobian (forward differences, cheap: no simulation) of the steady rows."""
+    r = _steady_residual(st, x)
+    if r is None:
+        return None, None
+    J = np.empty((r.size, len(x)))
+    for j in range(len(x)):
+        xp = x.copy()
+        xp[j] += 1e-6
+        J[:, j] = (_steady_residual(st, xp) - r) / 1e-6
+    return r, J
+
+
+def _steady_cost(st: FitState, x) -> float:
+    r = _steady_residual(st, x)
+    return 0.0 if r is None else 0.5 * float(np.sum(r ** 2))
+
+
+def _system(st, w, x, rq, prior, Jt, Jv, Jz, sigma_z):
+    """The normal equations with the steady rows added."""
+    A, g, S = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+    r, J = _steady_terms(st, x)
+    if r is not None:
+        p = len(x)
+        A[:p, :p] += J.T @ J
+        g[:p] += J.T @ r
+        Sss = np.zeros((A.shape[0], r.size))
+        Sss[:p] = (J * r[:, None]).T
+        S = np.hstack([S, Sss])
+    return A, g, S
 
 
 def _cost(rq, prior) -> float:
@@ -198,10 +270,11 @@ def _jacobian(st: FitState, w: Windows, x, nu, sigma_z):
     Q = _simulate_rows(tr, X, w, q0, v0, z0, reps)
     st.simulations += reps
     base = Q[:, :Nw]
-    rq = (base - w.Q) / st.scale
-    Jt = np.stack([(Q[:, (1 + j) * Nw:(2 + j) * Nw] - base) / (steps[j] * st.scale) for j in range(p)], axis=2)
-    Jv = (Q[:, (1 + p) * Nw:(2 + p) * Nw] - base) / (dv * st.scale)
-    Jz = (Q[:, (2 + p) * Nw:(3 + p) * Nw] - base) / (dz * st.scale)
+    ww = w.weight
+    rq = (base - w.Q) / st.scale * ww
+    Jt = np.stack([(Q[:, (1 + j) * Nw:(2 + j) * Nw] - base) / (steps[j] * st.scale) * ww for j in range(p)], axis=2)
+    Jv = (Q[:, (1 + p) * Nw:(2 + p) * Nw] - base) / (dv * st.scale) * ww
+    Jz = (Q[:, (2 + p) * Nw:(3 + p) * Nw] - base) / (dz * st.scale) * ww
     zp = nu_prior_z(st, w, x)
     prior = np.vstack([(nu[:, 1] - w.v0) / st.sigma_v, (nu[:, 2] - zp) / sigma_z])
     # d(prior_z)/dx: the z estimate moves with the parameters; small, left out (Gauss-Newton
@@ -212,7 +285,7 @@ def _jacobian(st: FitState, w: Windows, x, nu, sigma_z):
 def _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z):
     """A = J^T J and g = J^T r over [x (p), nu (Nw x 3: q0, qdot0, z0)]."""
     L1, Nw, p = Jt.shape
-    Jq = np.full((L1, Nw), 1.0 / st.scale)
+    Jq = np.broadcast_to(w.weight / st.scale, (L1, Nw))
     Jn = np.stack([Jq, Jv, Jz], axis=2)                   # (L1, Nw, 3)
     Att = np.einsum("lwi,lwj->ij", Jt, Jt)
     Atn = np.einsum("lwi,lwj->wij", Jt, Jn)               # (Nw, p, 3)
@@ -241,7 +314,7 @@ def _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z):
 
 def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: float,
               max_iterations: int = 40, nu: np.ndarray | None = None, say=None,
-              free_globals: bool = True, every: int = 1) -> StageResult:
+              free_globals: bool = True, every: int = 1, robust: bool = False) -> StageResult:
     """Levenberg-Marquardt on the global parameters and every window's state."""
     tr = st.transform
     w = Windows(log, window, every)
@@ -252,13 +325,21 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
     lam = 1e-3
     nu = best_window_states(st, w, x, nu)
     rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
-    cost = _cost(rq, prior)
+    if robust:
+        # Windows whose residual is far above the typical one (a stick-slip window that a
+        # torque noise sent elsewhere) weigh less: Huber-like weights per window, fixed for the
+        # stage, so that Levenberg-Marquardt minimises one cost.
+        rms = np.sqrt(np.mean(rq ** 2, axis=0))
+        c = 2.0 * float(np.median(rms))
+        w.weight = np.sqrt(np.minimum(1.0, c / np.maximum(rms, 1e-300)))
+        rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
+    cost = _cost(rq, prior) + _steady_cost(st, x)
     converged, reason, it = False, "iteration limit", 0
     A = S = None
     p = len(x)
     while it < max_iterations:
         it += 1
-        A, g, _ = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+        A, g, _ = _system(st, w, x, rq, prior, Jt, Jv, Jz, sigma_z)
         if not free_globals:  # the window states only (the globals held)
             A[:p, :] = 0.0
             A[:, :p] = 0.0
@@ -281,7 +362,7 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
             zmax = pn["T_s"] / pn["sigma0"]  # the bristles' reach: |z| <= g/sigma0 <= T_s/sigma0
             nu_new[:, 2] = np.clip(nu_new[:, 2], -zmax, zmax)
             rq_n, prior_n, _ = _residual(st, w, x_new, nu_new, sigma_z)
-            cost_n = _cost(rq_n, prior_n) if np.all(np.isfinite(rq_n)) else np.inf
+            cost_n = _cost(rq_n, prior_n) + _steady_cost(st, x_new) if np.all(np.isfinite(rq_n)) else np.inf
             if cost_n < cost:
                 accepted = True
                 break
@@ -303,16 +384,16 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
         if time.perf_counter() > deadline:
             reason = "computation budget spent"
             rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
-            A, _, S = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+            A, _, S = _system(st, w, x, rq, prior, Jt, Jv, Jz, sigma_z)
             break
         rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
         if decrease < 1e-6 or small_step:
             converged, reason = True, "converged"
-            A, _, S = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
+            A, _, S = _system(st, w, x, rq, prior, Jt, Jv, Jz, sigma_z)
             break
     if S is None:
-        A, _, S = _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z)
-    return StageResult(window, x, nu, cost, it, converged, reason, A, rq * st.scale, base, S)
+        A, _, S = _system(st, w, x, rq, prior, Jt, Jv, Jz, sigma_z)
+    return StageResult(window, x, nu, cost, it, converged, reason, A, rq / w.weight * st.scale, base, S)
 
 
 def best_window_states(st: FitState, w: Windows, x, nu) -> np.ndarray:
@@ -347,12 +428,22 @@ def steady_state_fit(log: Log, start: dict) -> dict | None:
     from scipy.optimize import least_squares
     from scipy.signal import savgol_filter
     from .identify_baseline import moving_speed
+    from scipy.ndimage import uniform_filter1d
     _, v, a = derivatives(log)
     us = savgol_filter(log.u, smooth_span(log.h), 2, mode="interp")
-    sel = np.abs(v) > moving_speed(log, v)
-    if sel.sum() < 50:
+    sliding = np.abs(v) > moving_speed(log, v)
+    # Steady sliding: over 0.2 s the velocity varies by less than 5 % (a constant-velocity
+    # segment, not a stick-slip cycle or a reversal); u and v averaged over it.
+    n = max(3, int(round(0.2 / log.h)))
+    vm = uniform_filter1d(v, n)
+    vs2 = np.maximum(uniform_filter1d(v * v, n) - vm ** 2, 0.0)
+    steady = sliding & (np.sqrt(vs2) < 0.05 * np.abs(vm)) & (np.sign(vm) == np.sign(v))
+    if steady.sum() >= 50:
+        v, F = vm[steady], uniform_filter1d(us, n)[steady] - start["J"] * uniform_filter1d(a, n)[steady]
+    elif sliding.sum() >= 50:
+        v, F = v[sliding], us[sliding] - start["J"] * a[sliding]
+    else:
         return None
-    v, F = v[sel], us[sel] - start["J"] * a[sel]
     Tc0 = start["T_c"]
 
     def model(x):
