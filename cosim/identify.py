@@ -40,7 +40,7 @@ PARAMETERS = F.PARAMETERS          # the friction seven, J, T_offset
 STATIC = FRICTION[:5]
 DYNAMIC = FRICTION[5:]
 DEFAULT_J = 0.246
-DEFAULT_BUDGET = 55.0              # s (wall clock) for the fit, all stages
+DEFAULT_BUDGET = 55.0              # s of CPU time for the fit, all stages (identify_fit.clock)
 WINDOWS = (0.3, 0.6)               # multiple-shooting window lengths [s]: stage 3, stage 4
 UNITS = {"rotary": {"torque": "N.m", "position": "rad", "inertia": "kg.m2"},
          "linear": {"torque": "N", "position": "m", "inertia": "kg"}}
@@ -61,6 +61,7 @@ class Fit:
     problems: list = field(default_factory=list)
     converged: bool = True
     expected_residual: float = 0.0
+    structured_share: float = 0.0
     stages: list = field(default_factory=list)
     simulations: int = 0
     wall: float = 0.0
@@ -82,7 +83,8 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
         raise ValueError(f"J must be > 0, not {J}")
     if not budget > 0:
         raise ValueError(f"budget must be > 0 s, not {budget}")
-    t0 = time.perf_counter()
+    wall0 = time.perf_counter()
+    t0 = F.clock()
     deadline = t0 + budget
     log = as_log(log)
     res = encoder_resolution(log.q)
@@ -127,7 +129,7 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
         # The short windows bring the parameters close (at most 15 iterations, 70 % of the
         # budget); the joint refinement on the longer ones takes the rest.
         last = i == len(windows) - 1
-        stage_deadline = max(t0 + budget * (1.0 if last else 0.7), time.perf_counter() + 0.02 * budget)
+        stage_deadline = max(t0 + budget * (1.0 if last else 0.7), F.clock() + 0.02 * budget)
         result = F.run_stage(st, log, x, win, stage_deadline, max_iterations=40 if last else 15,
                              say=lambda m: _say(progress, m), robust=last)
         x = result.x
@@ -144,7 +146,7 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
     fit = Fit(params=params, ci95=ci, rms_residual=rms, axis=axis, J_fixed=J is not None, baseline=base,
               stages=stages, simulations=st.simulations, converged=result.converged)
     diagnose(fit, result, st, tr, log)
-    fit.wall = time.perf_counter() - t0
+    fit.wall = time.perf_counter() - wall0
     for msg in fit.problems:
         _say(progress, "warning: " + msg)
     return fit
@@ -174,6 +176,44 @@ def expected_residual(log: Log, rq: np.ndarray, res: float, J: float) -> float:
 
 
 UNEXPLAINED = 3.0   # residual RMS over the expected RMS above which the fit is called poor
+STRUCTURED = 0.06   # share of the torque residual that the state explains above which it is a model error
+
+
+def structured_share(log: Log, result, J: float) -> float:
+    """The share of the residual torque J * d2(residual)/dt2 (Savitzky-Golay over 80 ms, per
+    window) that a function of the position or of the velocity explains (means over 100
+    position bins or 24 velocity bins; the larger share, less what bins explain in noise).
+
+    Noise -- a torque noise, the encoder's quantisation -- is not a function of the state; a
+    model error mostly is (a cogging torque of q, a friction law of v the model lacks). This
+    tells the two apart where the residual's size cannot: a torque noise large beside the
+    encoder's count (a fine linear encoder) makes a residual of many counts that nothing
+    explains."""
+    from scipy.signal import savgol_filter
+    from .identify_log import derivatives
+    w = F.Windows(log, result.window)
+    r = result.rq
+    n = min(max(5, int(round(0.08 / log.h)) | 1), (r.shape[0] - 1) | 1 if r.shape[0] % 2 == 0 else r.shape[0])
+    n = n if n % 2 == 1 else n - 1
+    if n < 5:
+        return 0.0
+    tau = J * savgol_filter(r, n, 2, deriv=2, delta=log.h, axis=0)
+    _, v, _ = derivatives(log)
+    q, vv = w.Q.ravel(), v[w.idx].ravel()
+    tau = tau.ravel()
+    tau = tau - tau.mean()
+    total = float(np.sum(tau ** 2))
+    if total <= 0:
+        return 0.0
+    n_eff = tau.size / n
+    shares = []
+    for x, bins in ((q, 100), (np.sign(vv) * np.log1p(np.abs(vv) / max(np.percentile(np.abs(vv), 50), 1e-12)), 24)):
+        edges = np.quantile(x, np.linspace(0, 1, bins + 1)) if bins == 24 else np.linspace(x.min(), x.max(), bins + 1)
+        k = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, bins - 1)
+        sums, counts = np.bincount(k, tau, bins), np.bincount(k, minlength=bins)
+        means = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+        shares.append(float(np.sum(counts * means ** 2)) / total - bins / n_eff)
+    return max(shares)
 
 
 def diagnose(fit: Fit, result, st, tr, log: Log):
@@ -188,10 +228,12 @@ def diagnose(fit: Fit, result, st, tr, log: Log):
         fit.problems.append("T_s at its bound T_c (no Stribeck effect found: qdot_s and the exponent are undetermined)")
     exp = expected_residual(log, result.rq, st.res, p["J"])
     fit.expected_residual = exp
-    if fit.rms_residual > UNEXPLAINED * exp:
+    fit.structured_share = structured_share(log, result, p["J"])
+    if fit.rms_residual > UNEXPLAINED * exp and fit.structured_share > STRUCTURED:
         fit.problems.append(f"the residual ({fit.rms_residual:.3g}) is {fit.rms_residual / exp:.1f} x what the "
-                            f"encoder's quantisation and the noise explain ({exp:.3g}): the model does not "
-                            f"explain the data (a torque the LuGre model lacks, a time shift, a wrong log?)")
+                            f"encoder's quantisation explains ({exp:.3g}), and {100 * fit.structured_share:.0f} % of the "
+                            f"residual torque is a function of the position or the velocity: the model does not "
+                            f"explain the data (a torque the LuGre model lacks: cogging, a position-dependent load?)")
     for k in FRICTION + ("J",):
         if k in fit.ci95 and not fit.ci95[k][0] > 0:
             fit.problems.append(f"{k} is not determined by the log (its 95 % interval includes 0)")

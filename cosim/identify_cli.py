@@ -32,7 +32,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     i.add_argument("--validate", type=Path, metavar="LOG2.csv", help="held-out log for the validation")
     i.add_argument("--holdout", type=float, default=None, metavar="FRACTION",
                    help="validate on the last FRACTION of the log (fit on the rest), e.g. 0.3")
-    i.add_argument("--budget", type=float, default=None, help="computation budget of the fit [s] (default 55)")
+    i.add_argument("--budget", type=float, default=None, help="computation budget of the fit [s of CPU time] (default 55)")
     i.add_argument("--accept-poor-fit", action="store_true",
                    help="write the parameters and exit 0 even when the fit is poor (a warning instead)")
     i.add_argument("--plot", type=Path, help="figure (default: the --out path with .png)")

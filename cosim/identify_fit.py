@@ -15,7 +15,7 @@ global-parameter columns are dense, each window's three state columns touch only
 window's rows. All of it comes from ONE vectorised simulation per iteration (rows = windows x
 (1 + parameters + 2): the base run, each global parameter perturbed, every window's qdot0
 perturbed, every window's z0 perturbed; q0 enters linearly). The normal equations (a few
-hundred unknowns) are solved dense. A wall-clock budget bounds every stage: the fit always
+hundred unknowns) are solved dense. A budget of CPU time bounds every stage: the fit always
 returns, saying whether it converged.
 
 Global parameters, transformed to be unconstrained where they must be positive:
@@ -33,6 +33,13 @@ import numpy as np
 
 from . import lugre_sim
 from .identify_log import Log, derivatives, encoder_resolution, smooth_span
+
+def clock() -> float:
+    """The budget's clock: this process's CPU time (all its threads). A fit on a loaded
+    machine then does the same work as on an idle one, only later; the wall time is what
+    benches/identify_speed.py measures."""
+    return time.process_time()
+
 
 PARAMETERS = ("T_c", "T_s", "qdot_s", "stribeck_exponent", "sigma2", "sigma0", "sigma1", "J", "T_offset")
 EXPONENT_BOUNDS = (0.5, 4.0)
@@ -151,7 +158,7 @@ class FitState:
     sigma_v: float
     steady: dict | None = None       # steady-state friction points: v, u, a, sigma (see steady_points)
     simulations: int = 0
-    t0: float = field(default_factory=time.perf_counter)
+    t0: float = field(default_factory=clock)
     log: list = field(default_factory=list)
 
 
@@ -349,7 +356,7 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
         d = np.maximum(d, 1e-12 * max(float(d.max()), 1e-300))
         accepted = False
         while lam < 1e12:
-            if time.perf_counter() > deadline:
+            if clock() > deadline:
                 break
             try:
                 step = -np.linalg.solve(A + lam * np.diag(d), g)
@@ -368,7 +375,7 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
                 break
             lam *= 4.0
         if not accepted:
-            if time.perf_counter() > deadline:
+            if clock() > deadline:
                 reason = "computation budget spent"
             else:
                 # No decrease at any damping: a minimum (to the resolution of the simulation).
@@ -380,8 +387,8 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
         lam = max(lam / 3.0, 1e-9)
         if say is not None:
             say(f"  window {window:g} s, iteration {it}: cost {cost:.6g}, damping {lam:.1e}, "
-                f"{time.perf_counter() - st.t0:.1f} s")
-        if time.perf_counter() > deadline:
+                f"{clock() - st.t0:.1f} s CPU")
+        if clock() > deadline:
             reason = "computation budget spent"
             rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
             A, _, S = _system(st, w, x, rq, prior, Jt, Jv, Jz, sigma_z)
