@@ -1,8 +1,8 @@
 """Speed of `python -m cosim identify` (issue 19, item 8): a 60 s log at 4 ms (target <= 60 s)
-and a 25 s log at 1 ms (target <= 120 s), on 2 cores.
+and a 25 s log at 1 ms (target <= 120 s; measured on 28 s), on 2 cores.
 
 The logs come from the FMU pair: SMC (controller mode 0) tracking the closed-loop design of
-cosim.excitation (the default, 60 s; at 1 ms 8 speeds held 0.3 s, cut at 25 s), the case-2 plant
+cosim.excitation (the default, 60 s; at 1 ms 8 speeds held 0.45 s, 28 s: longer than the target's 25 s), the case-2 plant
 with a -0.02 N.m offset and a white torque noise of 0.002 N.m on T_load, a 40000-count
 encoder. Each is identified with the default budget (J identified), and the wall time, the
 process CPU time, the load average of the machine while it ran, the stop reason and the
@@ -26,7 +26,7 @@ from cosim.identify_closed_loop import run_closed_loop
 
 # (name, sample period, length [s], closed_loop_design arguments, target [s])
 CASES = (("60 s at 4 ms", 0.004, 60.0, {}, 60.0),
-         ("25 s at 1 ms", 0.001, 25.0, {"segments": 8, "hold": 0.3}, 120.0))
+         ("28 s at 1 ms", 0.001, 30.0, {"segments": 8, "hold": 0.45}, 120.0))
 
 
 def main() -> None:

@@ -130,7 +130,7 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
         # budget); the joint refinement on the longer ones takes the rest.
         last = i == len(windows) - 1
         stage_deadline = max(t0 + budget * (1.0 if last else 0.7), F.clock() + 0.02 * budget)
-        result = F.run_stage(st, log, x, win, stage_deadline, max_iterations=40 if last else 15,
+        result = F.run_stage(st, log, x, win, stage_deadline, max_iterations=80 if last else 15,
                              say=lambda m: _say(progress, m), robust=last)
         x = result.x
         p = tr.params(x)
@@ -351,7 +351,8 @@ def case2_plant() -> dict:
 
 
 def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_counts: int = 40_000,
-                          J: float | None = None, progress=None, budget: float = DEFAULT_BUDGET) -> dict:
+                          J: float | None = None, progress=None, budget: float = DEFAULT_BUDGET,
+                          design_kw: dict | None = None) -> dict:
     """Identifies the case-2 plant from a closed-loop log (the controller FMU in mode 0, SMC,
     tracking the closed-loop design of cosim.excitation on the case-2 plant FMU, q from the
     encoder; no guess of the friction needed), J identified unless given, then runs SOB on the
@@ -364,7 +365,9 @@ def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_count
     from . import study as S
     from .identify_closed_loop import run_closed_loop
     true = case2_plant()
-    design = X.closed_loop_design(step)
+    # 8 speeds held 1 s (37 s): on this plant SOB came out better from it than from the 60 s
+    # default (RMS e 1.98x against 2.85x case 1; docs/identification.md).
+    design = X.closed_loop_design(step, **(design_kw if design_kw is not None else {"segments": 8, "hold": 1.0}))
     plant = {k: true[k] for k in FRICTION + ("J",)}
     log = run_closed_loop(design, plant, mode=0, encoder_counts=encoder_counts)
     fit = identify(log, J=J, progress=progress, budget=budget)

@@ -394,7 +394,7 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
             A, _, S = _system(st, w, x, rq, prior, Jt, Jv, Jz, sigma_z)
             break
         rq, prior, Jt, Jv, Jz, base = _jacobian(st, w, x, nu, sigma_z)
-        if decrease < 1e-6 or small_step:
+        if decrease < 1e-5 or small_step:
             converged, reason = True, "converged"
             A, _, S = _system(st, w, x, rq, prior, Jt, Jv, Jz, sigma_z)
             break
