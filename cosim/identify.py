@@ -351,13 +351,16 @@ def case2_plant() -> dict:
 
 
 def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_counts: int = 40_000,
-                          J: float | None = None, progress=None, budget: float = DEFAULT_BUDGET,
-                          design_kw: dict | None = None) -> dict:
+                          torque_scale: float = CASE2_TORQUE_SCALE, J: float | None = None, progress=None,
+                          budget: float = DEFAULT_BUDGET, design_kw: dict | None = None) -> dict:
     """Identifies the case-2 plant from a closed-loop log (the controller FMU in mode 0, SMC,
     tracking the closed-loop design of cosim.excitation on the case-2 plant FMU, q from the
     encoder; no guess of the friction needed), J identified unless given, then runs SOB on the
     case-2 plant with the identified parameters (and J) as the controller's nominal model,
     beside SOB on case 1 and on case 2 with the nominal (paper) model.
+
+    `torque_scale` is kept for the callers of issue 12's signature and not used: the closed-loop
+    design needs no guess of the friction.
 
     Returns {"true", "fit", "log", "runs": {"case1": Run, "case2_nominal": Run,
     "case2_identified": Run}, "ratio": RMS e identified / RMS e case 1}."""
