@@ -5,7 +5,8 @@
          and the friction step; summary tables, traces, figures
   sensing  the loop on the encoder reading q_meas: modes 0-5 x encoder x velocity source x case
   bench  where the time goes: the same loop over the real and the inert FMUs, and the figures
-  identify  LuGre parameters from a logged open-loop experiment, and the experiment's design
+  identify  LuGre parameters (J and an offset too) from any time,u,q log, open or closed loop,
+            against a Coulomb + viscous baseline; the experiments' designs
   sweep  Monte Carlo robustness sweep on Dask (cosim/sweep.py, docs/robustness.md)
 """
 
