@@ -140,44 +140,35 @@ def exchange(plant, ctrl, points, steps, scheme: str = "gauss-seidel", plant_out
     # numpy views of the buffers the reads fill: a row is recorded by one copy of each.
     y_row, c_row = np.ctypeslib.as_array(plant_out.values), np.ctypeslib.as_array(ctrl_out.values)
     ctrl_step, plant_step = ctrl.fmi2DoStep, plant.fmi2DoStep
-    if scheme == "plant-first":
-        for k in range(n + 1):
-            t = times[k]
-            if k in changes_at:
-                applied += _apply_changes(changes_at[k], slaves, t)
-            if k == 0:
-                y = plant_out.read()
+    plant_first = scheme == "plant-first"
+    for k in range(n + 1):
+        t = times[k]
+        if k in changes_at:
+            applied += _apply_changes(changes_at[k], slaves, t)
+        if not plant_first or k == 0:
+            # Plant-first exchanges like Gauss-Seidel at t_0, then within each step below.
+            y = plant_out.read()
+            if scheme == "jacobi":
+                c = ctrl_out.read()
+                ctrl_in.write((y[iq], y[iqd]))
+            else:
                 ctrl_in.write((y[iq], y[iqd]))
                 c = ctrl_out.read()
-                plant_in.write((c[iu],))
-            traces[k, :len(plant_outputs)] = y_row
-            traces[k, len(plant_outputs):] = c_row
-            if k < n:
-                h = steps[k]
+            plant_in.write((c[iu],))
+        traces[k, :len(plant_outputs)] = y_row
+        traces[k, len(plant_outputs):] = c_row
+        if k < n:
+            h = steps[k]
+            if plant_first:
                 plant_step(plant.component, t, h, 1)
                 y = plant_out.read()
                 ctrl_in.write((y[iq], y[iqd]))
                 ctrl_step(ctrl.component, t, h, 1)
                 c = ctrl_out.read()
                 plant_in.write((c[iu],))
-    for k in range(n + 1 if scheme != "plant-first" else 0):
-        t = times[k]
-        if k in changes_at:
-            applied += _apply_changes(changes_at[k], slaves, t)
-        y = plant_out.read()
-        if scheme == "gauss-seidel":
-            ctrl_in.write((y[iq], y[iqd]))
-            c = ctrl_out.read()
-        else:
-            c = ctrl_out.read()
-            ctrl_in.write((y[iq], y[iqd]))
-        plant_in.write((c[iu],))
-        traces[k, :len(plant_outputs)] = y_row
-        traces[k, len(plant_outputs):] = c_row
-        if k < n:
-            h = steps[k]
-            ctrl_step(ctrl.component, t, h, 1)
-            plant_step(plant.component, t, h, 1)
+            else:
+                ctrl_step(ctrl.component, t, h, 1)
+                plant_step(plant.component, t, h, 1)
     result = {f"plant.{name}": traces[:, i] for i, name in enumerate(plant_outputs)}
     result.update({f"ctrl.{name}": traces[:, len(plant_outputs) + i] for i, name in enumerate(controller_outputs)})
     return result, applied
