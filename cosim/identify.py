@@ -369,7 +369,8 @@ def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_count
     from .identify_closed_loop import run_closed_loop
     true = case2_plant()
     # 8 speeds held 1 s (37 s): on this plant SOB came out better from it than from the 60 s
-    # default (RMS e 1.98x against 2.85x case 1; docs/identification.md).
+    # default (RMS e 1.98x against 2.85x case 1 without bandwidth_cap, 2.11x with it;
+    # docs/identification.md).
     design = X.closed_loop_design(step, **(design_kw if design_kw is not None else {"segments": 8, "hold": 1.0}))
     plant = {k: true[k] for k in FRICTION + ("J",)}
     log = run_closed_loop(design, plant, mode=0, encoder_counts=encoder_counts)
