@@ -16,8 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from .loop import closed_loop
-from .metrics import run_metrics
+from .scenarios import run_scenario
 
 PERIODS_MS = (1, 2, 4, 8, 10)
 DELAYS = (0, 1)
@@ -30,9 +29,8 @@ MAP_BETAS = (15, 30, 60, 120, 240)
 def run(mode: int, case: int, period_ms: float, delay: int, stop: float, **controller) -> dict:
     """One closed loop at the sample period `period_ms` (the communication step is the same)."""
     h = period_ms / 1000.0
-    traces = closed_loop(stop=stop, step=h, mode=mode, case=case,
-                         controller_values={"sample_period": h, "computation_delay": delay, **controller})
-    m = run_metrics(traces)
+    m = run_scenario(mode, case, stop=stop, step=h,
+                     controller_values={"sample_period": h, "computation_delay": delay, **controller}).metrics
     return {"case": case, "mode": mode, "period_ms": period_ms, "delay": delay, "rms_e": m["rms_e"],
             "max_du": m["peak_du_after_1s"], "chatter": m["peak_du_after_1s"] > CHATTER_DU, **controller}
 

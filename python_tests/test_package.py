@@ -47,13 +47,19 @@ def run_cli(args, cwd, env=None):
                           env={**os.environ, **(env or {})}, timeout=120)
 
 
-def test_fmus_folder_from_the_option_and_the_environment(tmp_path):
+def fmus_copy_and_workdir(tmp_path):
+    """The two FMUs copied to a folder of their own, and an unrelated working directory."""
     copy = tmp_path / "fmus"
     copy.mkdir()
     for name in ("LuGreBallScrew.fmu", "FrictionController.fmu"):
         shutil.copy(DIST / name, copy / name)
     elsewhere = tmp_path / "work"
     elsewhere.mkdir()
+    return copy, elsewhere
+
+
+def test_fmus_folder_from_the_option_and_the_environment(tmp_path):
+    copy, elsewhere = fmus_copy_and_workdir(tmp_path)
     done = run_cli(["--fmus", str(copy), "run", "--mode", "SOB", "--stop", "1", "--out", "run.csv"], elsewhere)
     assert done.returncode == 0, done.stderr
     assert (elsewhere / "run.csv").is_file() and "RMS e" in done.stdout
@@ -79,12 +85,7 @@ def test_fmus_option_after_the_subcommand(tmp_path, capsys):
         assert parser.parse_args([name]).fmus is None, name
     # On the command line, after the subcommand: the folder is used (a run on the copy; a usage
     # error naming the empty folder, not the checkout's dist/).
-    copy = tmp_path / "fmus"
-    copy.mkdir()
-    for name in ("LuGreBallScrew.fmu", "FrictionController.fmu"):
-        shutil.copy(DIST / name, copy / name)
-    elsewhere = tmp_path / "work"
-    elsewhere.mkdir()
+    copy, elsewhere = fmus_copy_and_workdir(tmp_path)
     done = run_cli(["run", "--fmus", str(copy), "--stop", "1", "--out", "after.csv"], elsewhere)
     assert done.returncode == 0, done.stderr
     assert (elsewhere / "after.csv").is_file() and "RMS e" in done.stdout

@@ -12,10 +12,6 @@ bash scripts/venv.sh
 cargo run --release --quiet --bin package
 # The native co-simulation master (frictionfmu-sim, the sweep's default engine). The fmi crate's
 # bindgen needs libclang; without it the main job warns and the sweep uses its fmpy engine.
-if ! dpkg-query -W -f='${Status}' libclang-dev 2>/dev/null | grep -q "ok installed"; then
-    sudo=""; [ "$(id -u)" -eq 0 ] || sudo="sudo -n"
-    { $sudo apt-get update -qq && DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends libclang-dev; } >/dev/null 2>&1 \
-        || echo "main: could not install libclang-dev; frictionfmu-sim is not built" >&2
-fi
+bash scripts/system-deps.sh --only libclang || echo "main: could not install libclang-dev; frictionfmu-sim is not built" >&2
 cargo build --release --quiet --bin frictionfmu-sim || echo "main: frictionfmu-sim did not build; the sweep falls back to fmpy" >&2
 .venv/bin/python -m cosim study "$@"

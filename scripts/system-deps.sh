@@ -9,9 +9,16 @@
 #                 cross-compiles its C master;
 #   wine64, qemu-user: that test runs the foreign binaries.
 # Runs as root (CI, developer machines); with another user it tries sudo.
+# `system-deps.sh --only libclang`: just the fmi crate's libclang (the main job's native master).
 set -euo pipefail
 need=()
+if [ "${1:-}" = "--only" ] && [ "${2:-}" = "libclang" ]; then
+    only_libclang=1
+else
+    only_libclang=0
+fi
 dpkg-query -W -f='${Status}' libclang-dev 2>/dev/null | grep -q "ok installed" || need+=(libclang-dev)
+if [ "$only_libclang" -eq 0 ]; then
 command -v valgrind >/dev/null 2>&1 || need+=(valgrind)
 command -v gcc >/dev/null 2>&1 || need+=(gcc)
 command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 || need+=(gcc-mingw-w64-x86-64)
@@ -19,6 +26,7 @@ command -v aarch64-linux-gnu-gcc >/dev/null 2>&1 || need+=(gcc-aarch64-linux-gnu
 [ -f /usr/aarch64-linux-gnu/lib/crti.o ] || need+=(libc6-dev-arm64-cross)  # the include dir alone may be the kernel headers'
 { command -v wine64 >/dev/null 2>&1 || [ -x /usr/lib/wine/wine64 ]; } || need+=(wine64)
 command -v qemu-aarch64 >/dev/null 2>&1 || need+=(qemu-user)
+fi
 if [ ${#need[@]} -gt 0 ]; then
     sudo=""
     [ "$(id -u)" -eq 0 ] || sudo="sudo"

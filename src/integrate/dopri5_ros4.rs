@@ -169,14 +169,7 @@ impl<const N: usize> Dopri5Ros4<N> {
 
     /// Restores [`memory`](Self::memory); refuses values the step controller could not have made.
     pub fn set_memory(&mut self, memory: StepMemory) -> Result<(), String> {
-        if let Some(h) = memory.suggested_step {
-            if !(h.is_finite() && h > 0.0) {
-                return Err(format!("integrator suggested step {h} must be finite and > 0"));
-            }
-        }
-        if !(memory.previous_error.is_finite() && memory.previous_error > 0.0) {
-            return Err(format!("integrator error memory {} must be finite and > 0", memory.previous_error));
-        }
+        memory.validate()?;
         self.suggested_step = memory.suggested_step;
         self.previous_error = memory.previous_error;
         self.stats = memory.stats;
@@ -462,17 +455,7 @@ mod tests {
 
     #[test]
     fn lands_exactly_on_the_call_length_and_refuses_bad_input_unchanged() {
-        struct Clock;
-        impl OdeSystem<1> for Clock {
-            fn derivative(&self, _x: &[f64; 1]) -> [f64; 1] {
-                [1.0]
-            }
-        }
-        impl OdeJacobian<1> for Clock {
-            fn jacobian(&self, _x: &[f64; 1]) -> SMatrix<f64, 1, 1> {
-                SMatrix::zeros()
-            }
-        }
+        use crate::integrate::Clock;
         let mut solver = Dopri5Ros4::new(1e-10, [1.0]);
         let mut y = [0.0];
         for _ in 0..1000 {

@@ -74,6 +74,39 @@ pub struct StepMemory {
     pub stats: StepStats,
 }
 
+impl StepMemory {
+    /// Refuses values the step controller could not have made (a restored FMU state).
+    pub fn validate(&self) -> Result<(), String> {
+        if let Some(h) = self.suggested_step {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(format!("integrator suggested step {h} must be finite and > 0"));
+            }
+        }
+        if !(self.previous_error.is_finite() && self.previous_error > 0.0) {
+            return Err(format!("integrator error memory {} must be finite and > 0", self.previous_error));
+        }
+        Ok(())
+    }
+}
+
+/// A one-state system with a constant slope 1 and a zero Jacobian, for the integrators' tests.
+#[cfg(test)]
+pub(crate) struct Clock;
+
+#[cfg(test)]
+impl OdeSystem<1> for Clock {
+    fn derivative(&self, _x: &[f64; 1]) -> [f64; 1] {
+        [1.0]
+    }
+}
+
+#[cfg(test)]
+impl OdeJacobian<1> for Clock {
+    fn jacobian(&self, _x: &[f64; 1]) -> nalgebra::SMatrix<f64, 1, 1> {
+        nalgebra::SMatrix::zeros()
+    }
+}
+
 /// Cumulative work counters (for benchmarks and tests).
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StepStats {

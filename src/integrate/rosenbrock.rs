@@ -172,17 +172,7 @@ mod tests {
 
     #[test]
     fn error_estimate_vanishes_on_a_constant_slope_and_flags_a_large_step() {
-        struct Clock;
-        impl OdeSystem<1> for Clock {
-            fn derivative(&self, _x: &[f64; 1]) -> [f64; 1] {
-                [1.0]
-            }
-        }
-        impl OdeJacobian<1> for Clock {
-            fn jacobian(&self, _x: &[f64; 1]) -> SMatrix<f64, 1, 1> {
-                SMatrix::<f64, 1, 1>::zeros()
-            }
-        }
+        use crate::integrate::Clock;
         let mut stats = StepStats::default();
         let step = ros4_step(&Clock, &[0.0], &[1.0], &SMatrix::zeros(), 0.3, 1e-10, &[1.0], &mut stats).unwrap();
         assert!((step.new_x[0] - 0.3).abs() < 1e-15 && step.error < 1e-3, "{} {}", step.new_x[0], step.error);

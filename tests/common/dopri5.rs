@@ -122,14 +122,7 @@ impl<const N: usize> Dopri5<N> {
 
     /// Restores [`memory`](Self::memory); refuses values the step controller could not have made.
     pub fn set_memory(&mut self, memory: StepMemory) -> Result<(), String> {
-        if let Some(h) = memory.suggested_step {
-            if !(h.is_finite() && h > 0.0) {
-                return Err(format!("integrator suggested step {h} must be finite and > 0"));
-            }
-        }
-        if !(memory.previous_error.is_finite() && memory.previous_error > 0.0) {
-            return Err(format!("integrator error memory {} must be finite and > 0", memory.previous_error));
-        }
+        memory.validate()?;
         self.suggested_step = memory.suggested_step;
         self.previous_error = memory.previous_error;
         self.stats = memory.stats;
