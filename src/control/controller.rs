@@ -512,17 +512,25 @@ impl FrictionController {
 
     /// The friction torque the velocity observer is told (N.m): the LuGre estimate
     /// `T_z_hat = Phi(qdot_hat)*z_hat` (eqs. 7, 20, 37) in the modes that compensate it (1, 2, 5),
-    /// 0 in the others; the observer's residual state estimates the rest.
+    /// plus the RFNN's `T_d_hat` (eqs. 24-28) in mode 2; 0 in the others. The observer's
+    /// residual state estimates the rest.
     ///
-    /// Why not the whole compensation of the mode (T_d_hat, U_hat, T_map, T_dob too): those are
-    /// fast integrators of e or s, not models of the shaft. Told them, the observer predicts no
-    /// acceleration from their changes (it takes them for friction that cancels them), sees
-    /// their effect only through the position innovation, and the U_hat loop (eq. 41, eta = 2000:
-    /// about 90 rad/s on J) goes unstable below an observer bandwidth of about 200 rad/s, which
-    /// passes too much quantisation noise (measured, README "Sensing"). Untold, their torque is
-    /// in the applied u, so the prediction contains it.
+    /// Why T_d_hat: with a friction 2-3x the nominal model, the residual would otherwise carry
+    /// the whole mismatch, which flips sign at every velocity reversal and varies along the
+    /// Stribeck curve; followed with the residual's lag of about 1/w it leaves a velocity error
+    /// that the sliding surface turns into a position error of about v_tilde/c1. The RFNN's
+    /// output is the controller's model of that mismatch, learned slowly (its rates are those of
+    /// the adaptation, [`bandwidth_cap`]). Measured on the default sweep (1000 draws, seed 11,
+    /// velocity_source 2, delay 0): SOB+RFNR's success 22 % -> 49 %, its chatter 20 % -> 7 %.
     ///
-    /// Clamped to `+-2*T_s` (nominal): the LuGre friction never exceeds T_s in steady sliding
+    /// Why not U_hat, T_map, T_dob: those are fast integrators of e or s, not models of the
+    /// shaft. Told them, the observer predicts no acceleration from their changes (it takes them
+    /// for friction that cancels them), sees their effect only through the position innovation,
+    /// and the U_hat loop (eq. 41, eta = 2000: about 90 rad/s on J) loses its margin: measured,
+    /// SOB+RFNR then chatters at 8 and 10 ms with computation_delay 1 on the nominal plant.
+    /// Untold, their torque is in the applied u, so the prediction contains it.
+    ///
+    /// Each clamped to `+-2*T_s` (nominal): the LuGre friction never exceeds T_s in steady sliding
     /// and about twice that with the sigma1*zdot transient and case 2's doubled friction, while
     /// `Phi*z_hat` held over a sample is a stiff term (Phi reaches -sigma1*sigma0/T_c*|v|, about
     /// -4600*|v|): when the law saturates it is no longer cancelled by u, and unbounded it would
@@ -531,7 +539,7 @@ impl FrictionController {
     fn velocity_model_friction(&self, out: &ControlOutput) -> f64 {
         if self.mode.uses_observer() {
             let bound = 2.0 * self.params.nominal.friction.stiction;
-            out.t_z_hat.clamp(-bound, bound)
+            out.t_z_hat.clamp(-bound, bound) + out.t_d_hat.clamp(-bound, bound)
         } else {
             0.0
         }
