@@ -19,6 +19,7 @@ pub mod bandwidth_cap;
 pub mod controller;
 pub mod delayed;
 pub mod disturbance_observer;
+pub mod encoder;
 pub mod friction_map;
 pub mod laws;
 pub mod observer;
