@@ -6,6 +6,13 @@
 #[path = "src/variables.rs"]
 mod variables;
 
+/// The typed-parameter bindings of the declarations are the library's (src/parameters.rs); the
+/// descriptions need none of them.
+#[macro_export]
+macro_rules! bind_parameters {
+    ($($ignored:tt)*) => {};
+}
+
 #[path = "src/models/lugre_ball_screw/variables.rs"]
 mod lugre_ball_screw;
 

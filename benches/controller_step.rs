@@ -25,7 +25,7 @@ static GLOBAL: common::Counting = common::Counting;
 
 /// (q, qdot) at each sample of the default SOB+RFNR closed loop, case 1.
 fn recorded_measurements(steps: usize, h: f64) -> Vec<[f64; 2]> {
-    let plant = BallScrew::PAPER;
+    let plant = BallScrew::paper();
     let mut controller = Controller::new(ControllerParams::default()).unwrap();
     let mut integrator = Dopri5::new(1e-10, plant.state_scale());
     let mut x = [0.0; 3];

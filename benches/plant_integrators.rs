@@ -64,7 +64,7 @@ impl Integrator for Dopri5Ros4<3> {
 }
 
 fn run<I: Integrator>(scenario: &str, torque: fn(f64) -> f64) {
-    let plant = BallScrew::PAPER;
+    let plant = BallScrew::paper();
     let mut per_step = Vec::with_capacity(ROUNDS);
     let mut last = (StepStats::default(), 0, 0);
     for _ in 0..ROUNDS {

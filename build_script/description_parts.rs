@@ -188,7 +188,7 @@ pub fn write_units(w: &mut XmlWriter, info: &ModelInfo, extra: &[&str]) -> std::
 }
 
 /// `<LogCategories>` and `<DefaultExperiment>`, the same in both versions.
-pub fn write_log_categories_and_experiment(w: &mut XmlWriter) -> std::io::Result<()> {
+pub fn write_log_categories_and_experiment(w: &mut XmlWriter, info: &ModelInfo) -> std::io::Result<()> {
     w.create_element("LogCategories").write_inner_content(|w| {
         for (name, description) in LOG_CATEGORIES {
             w.create_element("Category")
@@ -197,9 +197,28 @@ pub fn write_log_categories_and_experiment(w: &mut XmlWriter) -> std::io::Result
         }
         Ok(())
     })?;
+    let e = info.default_experiment;
+    let [start, stop, step] = [e.start_time, e.stop_time, e.step_size].map(|x| x.to_string());
     w.create_element("DefaultExperiment")
-        .with_attributes([("startTime", "0"), ("stopTime", "20"), ("stepSize", "0.004")])
+        .with_attributes([("startTime", start.as_str()), ("stopTime", stop.as_str()), ("stepSize", step.as_str())])
         .write_empty()?;
+    Ok(())
+}
+
+/// The tool name of our vendor annotations.
+pub const ANNOTATION_TOOL: &str = "frictionfmu";
+
+/// The `StudyCase` elements of the vendor annotation (FMI 2.0 `VendorAnnotations/Tool`, FMI 3.0
+/// `Annotations/Annotation`): `<StudyCase name="case2" factor="2" parameters="T_c T_s ..."/>`.
+pub fn write_study_cases(w: &mut XmlWriter, info: &ModelInfo) -> std::io::Result<()> {
+    for case in info.study_cases {
+        let factor = case.factor.to_string();
+        let names: Vec<&str> = case.parameters.iter().map(|vr| info.variable(*vr).name).collect();
+        let names = names.join(" ");
+        w.create_element("StudyCase")
+            .with_attributes([("name", case.name), ("factor", factor.as_str()), ("parameters", names.as_str())])
+            .write_empty()?;
+    }
     Ok(())
 }
 

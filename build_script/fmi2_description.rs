@@ -51,7 +51,15 @@ fn write_description(info: &ModelInfo, guid: &str) -> std::io::Result<String> {
                 ])
                 .write_empty()?;
             write_units(w, info, &[])?;
-            write_log_categories_and_experiment(w)?;
+            write_log_categories_and_experiment(w, info)?;
+            if !info.study_cases.is_empty() {
+                w.create_element("VendorAnnotations").write_inner_content(|w| {
+                    w.create_element("Tool")
+                        .with_attribute(("name", ANNOTATION_TOOL))
+                        .write_inner_content(|w| write_study_cases(w, info))?;
+                    Ok(())
+                })?;
+            }
             // ModelStructure and `derivative` refer to variables by their 1-based index in
             // ModelVariables, which lists them in value-reference order.
             let index = |vr: u32| vr + 1;

@@ -55,7 +55,7 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
             ];
             w.create_element("CoSimulation").with_attributes(shared("false").into_iter().chain(flags)).write_empty()?;
             write_units(w, info, &["s"])?;
-            write_log_categories_and_experiment(w)?;
+            write_log_categories_and_experiment(w, info)?;
             let time_vr = time_value_reference(info).to_string();
             // Section 2.4.8 and `derivative`: variables are referred to by value reference.
             let vr_of = |vr: u32| vr;
@@ -98,6 +98,14 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
                 }
                 Ok(())
             })?;
+            if !info.study_cases.is_empty() {
+                w.create_element("Annotations").write_inner_content(|w| {
+                    w.create_element("Annotation")
+                        .with_attribute(("type", ANNOTATION_TOOL))
+                        .write_inner_content(|w| write_study_cases(w, info))?;
+                    Ok(())
+                })?;
+            }
             Ok(())
         })?;
     Ok(finish_document(w))

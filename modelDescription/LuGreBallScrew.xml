@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="LuGreBallScrew" guid="{acb9abec-b226-c5b6-ed60-9a5cb63000ec}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="LuGreBallScrew" guid="{f1521a28-be4e-381f-ce9f-7fa691095ec6}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="LuGreBallScrew" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="LuGreBallScrew" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
@@ -35,6 +35,11 @@
     <Category name="logAll" description="Everything, including per-call debug messages"/>
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="20" stepSize="0.004"/>
+  <VendorAnnotations>
+    <Tool name="frictionfmu">
+      <StudyCase name="case2" factor="2" parameters="T_c T_s sigma0 sigma1 sigma2"/>
+    </Tool>
+  </VendorAnnotations>
   <ModelVariables>
     <!-- index 1 -->
     <ScalarVariable name="u" valueReference="0" causality="input" variability="continuous" description="Motor torque on the screw shaft">

@@ -53,6 +53,10 @@ pub struct Variable {
     /// The variable this one is the time derivative of (FMI 2.0 2.2.7 `derivative`, FMI 3.0
     /// 2.4.7.4): it makes that variable a continuous state of Model Exchange.
     pub derivative_of: Option<u32>,
+    /// What each code of an Integer parameter that selects between alternatives means (code =
+    /// position); the typed parameter refuses any other value, naming them
+    /// ([`crate::parameters`]).
+    pub codes: &'static [&'static str],
 }
 
 impl Variable {
@@ -77,6 +81,7 @@ impl Variable {
             min: None,
             max: None,
             derivative_of: None,
+            codes: &[],
         }
     }
     pub const fn unit(mut self, unit: &'static str) -> Self {
@@ -111,6 +116,10 @@ impl Variable {
         self.derivative_of = Some(state);
         self
     }
+    pub const fn codes(mut self, meanings: &'static [&'static str]) -> Self {
+        self.codes = meanings;
+        self
+    }
     /// Writable by fmi2Set* before initialisation is finished (FMI 2.0 table 4.2.4).
     pub const fn settable_before_init(&self) -> bool {
         matches!(self.causality, Causality::Parameter | Causality::Input)
@@ -120,6 +129,27 @@ impl Variable {
         matches!(self.causality, Causality::Input)
             || matches!(self.variability, Variability::Tunable)
     }
+}
+
+/// `<DefaultExperiment>`: what a master runs when told nothing else (s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Experiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+}
+
+/// The paper's study, which both FMUs propose: 20 s at the controller's sample period (the
+/// FrictionController's `sample_period` starts at this step).
+pub const STUDY_EXPERIMENT: Experiment = Experiment { start_time: 0.0, stop_time: 20.0, step_size: 0.004 };
+
+/// A set of parameter values the FMU's description names (its vendor annotation `StudyCase`):
+/// `parameters` (value references) at `factor` times their start values; case 2 of the paper.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StudyCase {
+    pub name: &'static str,
+    pub factor: f64,
+    pub parameters: &'static [u32],
 }
 
 /// Everything modelDescription.xml says about one FMU.
@@ -132,13 +162,17 @@ pub struct ModelInfo {
     /// The FMU also provides Model Exchange: its continuous states are the variables named by
     /// the `derivative_of` of the others (the model implements `ContinuousModel`).
     pub model_exchange: bool,
+    /// `<DefaultExperiment>`.
+    pub default_experiment: Experiment,
+    /// Named parameter sets beyond the defaults, written as a vendor annotation.
+    pub study_cases: &'static [StudyCase],
 }
 
 impl ModelInfo {
     /// The same variables on a model that computes nothing, called `model_identifier`: the floor
     /// of a master's call overhead (Co-Simulation only).
     pub const fn inert(&self, model_identifier: &'static str, description: &'static str) -> ModelInfo {
-        ModelInfo { model_identifier, model_name: model_identifier, description, variables: self.variables, model_exchange: false }
+        ModelInfo { model_identifier, model_name: model_identifier, description, model_exchange: false, study_cases: &[], ..*self }
     }
 
     /// The state derivatives in value-reference order; this order is the order of the
@@ -234,17 +268,28 @@ pub const UNITS: &[(&str, [i32; 4])] = &[
 ];
 
 /// Declares a model's variables once: `Var` (value references), `vr` (the same as `u32`
-/// constants, for the rows to name each other: a misspelt name does not compile) and `VARIABLES`.
+/// constants, for the rows to name each other: a misspelt name does not compile), `VARIABLES`,
+/// `START_VALUES`, and `typed_parameters(values)`, which builds the model's typed parameter struct
+/// (named after `typed:`) from a values array: a parameter's `-> path` binds it to that field
+/// (see [`crate::parameters`]; build.rs, which renders the XML, ignores the bindings).
 ///
 /// ```ignore
 /// declare_variables! {
+///     typed: PlantParameters;
 ///     u: Real, Input, Continuous => .unit("N.m").start(0.0).description("motor torque");
+///     J: Real, Parameter, Fixed -> shaft.inertia => .unit("kg.m2").start(0.246);
 ///     q: Real, Output, Continuous => .unit("rad").depends_on(&[vr::q]).initial_depends_on(&[vr::q0]);
 /// }
 /// ```
 #[macro_export]
 macro_rules! declare_variables {
-    ($( $name:ident : $ty:ident, $causality:ident, $variability:ident => $( .$key:ident ( $($arg:expr),* ) )* ; )*) => {
+    (
+        typed: $params:ty;
+        $( $name:ident : $ty:ident, $causality:ident, $variability:ident $( -> $($field:ident).+ )?
+            => $( .$key:ident ( $($arg:expr),* ) )* ; )*
+    ) => {
+        $crate::bind_parameters! { $params; $( $name $( -> $($field).+ )? ; )* }
+
         /// Value references: the position of each variable in `VARIABLES`.
         #[allow(non_camel_case_types, dead_code)]
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -255,6 +300,8 @@ macro_rules! declare_variables {
         impl Var {
             /// Index of this variable in the values array and in `VARIABLES`.
             pub const fn index(self) -> usize { self as usize }
+            /// Every variable, in value-reference order (`ALL[vr]` is the one with that reference).
+            pub const ALL: &'static [Var] = &[ $( Var::$name ),* ];
         }
 
         /// Value references as `u32`, named as the variables.

@@ -140,7 +140,7 @@ fn case_1_no_worse_than_2x_sob_rfnr() {
 fn mismatches_that_are_not_a_scale() {
     // The table learns what theta*T_nom cannot: other friction curves than a scaled nominal one.
     // In each the map is no worse than SOB+RFNR over 20-40 s, and it does not drift.
-    let d = LuGreParams::PAPER;
+    let d = LuGreParams::paper();
     let plants = [
         ("T_c x1.5", LuGreParams { coulomb: 1.5 * d.coulomb, stiction: 1.5 * d.coulomb + (d.stiction - d.coulomb), ..d }),
         ("qdot_s x2", LuGreParams { stribeck_velocity: 2.0 * d.stribeck_velocity, ..d }),
@@ -155,7 +155,7 @@ fn mismatches_that_are_not_a_scale() {
         }),
     ];
     for (name, friction) in plants {
-        let plant = BallScrew { friction, ..BallScrew::PAPER };
+        let plant = BallScrew { friction, ..BallScrew::paper() };
         let map = run(&plant, mode(5), 100.0);
         let rfnr = run(&plant, mode(2), 40.0);
         let (late, last, paper) = (map.rms_e(20.0, 40.0), map.rms_e(80.0, 100.0), rfnr.rms_e(20.0, 40.0));

@@ -53,22 +53,28 @@ fn derivatives(model: &mut LuGreBallScrew, values: &[f64], x: [f64; 3]) -> [f64;
     dx
 }
 
-const G0: f64 = 0.11 / 86.4; // T_s/sigma0 of the paper set: the largest bristle deflection at rest
+/// T_s/sigma0 of the paper set (the FMU's defaults): the largest bristle deflection at rest.
+fn g0() -> f64 {
+    LuGreParams::paper().stiction / LuGreParams::paper().stiffness
+}
 
 /// (name, state [q, qdot, z], u): stick at v = 0, slip slow and fast, a reversal (v < 0, z > 0),
 /// and a round-off velocity next to stick.
-const POINTS: [(&str, [f64; 3], f64); 6] = [
-    ("stick, v = 0", [0.1, 0.0, 0.5 * G0], 0.05),
-    ("stick, v = 0, z < 0", [-0.4, 0.0, -0.9 * G0], -0.02),
-    ("slip, v = 0.05", [0.3, 0.05, 0.9 * G0], 0.07),
-    ("slip, v = 0.5", [0.3, 0.5, 0.8 * G0], 0.2),
-    ("reversal, v = -0.02, z > 0", [0.2, -0.02, 0.7 * G0], -0.1),
-    ("near stick, v = 1e-7", [0.0, 1e-7, 0.2 * G0], 0.0),
-];
+fn points() -> [(&'static str, [f64; 3], f64); 6] {
+    let g0 = g0();
+    [
+        ("stick, v = 0", [0.1, 0.0, 0.5 * g0], 0.05),
+        ("stick, v = 0, z < 0", [-0.4, 0.0, -0.9 * g0], -0.02),
+        ("slip, v = 0.05", [0.3, 0.05, 0.9 * g0], 0.07),
+        ("slip, v = 0.5", [0.3, 0.5, 0.8 * g0], 0.2),
+        ("reversal, v = -0.02, z > 0", [0.2, -0.02, 0.7 * g0], -0.1),
+        ("near stick, v = 1e-7", [0.0, 1e-7, 0.2 * g0], 0.0),
+    ]
+}
 
 #[test]
 fn derivatives_are_the_plant_right_hand_side() {
-    for (params, case) in [(LuGreParams::PAPER, "paper"), (LuGreParams::PAPER.doubled(), "case 2")] {
+    for (params, case) in [(LuGreParams::paper(), "paper"), (LuGreParams::paper().doubled(), "case 2")] {
         let p = params;
         let v = values(&[
             (Var::sigma0, p.stiffness),
@@ -77,9 +83,10 @@ fn derivatives_are_the_plant_right_hand_side() {
             (Var::T_c, p.coulomb),
             (Var::T_s, p.stiction),
         ]);
-        let plant = BallScrew { inertia: 0.246, friction: p };
+        let j = BallScrew::paper().inertia;
+        let plant = BallScrew { inertia: j, friction: p };
         let mut m = model(&v);
-        for (name, x, u) in POINTS {
+        for (name, x, u) in points() {
             for t_load in [0.0, 0.013] {
                 let mut v = v.clone();
                 v[Var::u.index()] = u;
@@ -91,10 +98,10 @@ fn derivatives_are_the_plant_right_hand_side() {
                 let [_, qdot, z] = x;
                 let g = (p.coulomb + (p.stiction - p.coulomb) * (-(qdot.abs() / p.stribeck_velocity).powi(2)).exp()) / p.stiffness;
                 let zdot = qdot - qdot.abs() / g * z;
-                let qddot = (u + t_load - p.viscous * qdot - p.stiffness * z - p.damping * zdot) / 0.246;
+                let qddot = (u + t_load - p.viscous * qdot - p.stiffness * z - p.damping * zdot) / j;
                 // Round-off relative to the terms' sizes (zdot cancels in slip).
                 let zdot_terms = qdot.abs() + (qdot / g * z).abs();
-                let qddot_terms = ((u + t_load).abs() + (p.viscous * qdot).abs() + (p.stiffness * z).abs() + (p.damping * zdot).abs()) / 0.246;
+                let qddot_terms = ((u + t_load).abs() + (p.viscous * qdot).abs() + (p.stiffness * z).abs() + (p.damping * zdot).abs()) / j;
                 let close = |a: f64, b: f64, terms: f64| (a - b).abs() <= 1e-14 * terms;
                 assert!(
                     dx[0] == qdot && close(dx[1], qddot, qddot_terms) && close(dx[2], zdot, zdot_terms),
@@ -112,9 +119,9 @@ fn derivatives_follow_the_states_set_and_nothing_else() {
     // state set again after another gives the same bits.
     let v = values(&[(Var::u, 0.07)]);
     let mut m = model(&v);
-    let first = derivatives(&mut m, &v, POINTS[2].1);
-    derivatives(&mut m, &v, POINTS[3].1);
-    assert_eq!(derivatives(&mut m, &v, POINTS[2].1), first);
+    let first = derivatives(&mut m, &v, points()[2].1);
+    derivatives(&mut m, &v, points()[3].1);
+    assert_eq!(derivatives(&mut m, &v, points()[2].1), first);
 }
 
 /// Row names of `ContinuousModel::jacobian` (JACOBIAN_UNKNOWNS) and column names (JACOBIAN_KNOWNS).
@@ -141,7 +148,7 @@ fn jacobian_matches_central_differences_at_stick_slip_and_reversal() {
     for encoder_counts in [0.0, 4096.0] {
         let v0 = values(&[(Var::encoder_counts, encoder_counts)]);
         let mut m = model(&v0);
-        for (name, x, u) in POINTS {
+        for (name, x, u) in points() {
             let mut v = v0.clone();
             v[Var::u.index()] = u;
             m.set_continuous_states(&x);
@@ -239,23 +246,24 @@ fn continuous_states_round_trip_through_the_model() {
     assert_eq!(x, [0.25, -0.01, 3e-4], "the initial states are q0, qdot0, z0");
     let mut nominals = [0.0; 3];
     m.nominals(&mut nominals);
-    assert_eq!(nominals, [1.0, 0.056, 0.11 / 86.4], "nominals are the CS error scale");
-    for (_, state, _) in POINTS {
+    let p = LuGreParams::paper();
+    assert_eq!(nominals, [1.0, p.stribeck_velocity, p.stiction / p.stiffness], "nominals are the CS error scale: [1, qdot_s, T_s/sigma0]");
+    for (_, state, _) in points() {
         m.set_continuous_states(&state);
         m.continuous_states(&mut x);
         assert_eq!(x, state);
     }
     // An FMU state (save/restore) carries the continuous states set by an importer.
-    m.set_continuous_states(&POINTS[2].1);
+    m.set_continuous_states(&points()[2].1);
     let saved = m.save_state();
-    m.set_continuous_states(&POINTS[3].1);
+    m.set_continuous_states(&points()[3].1);
     m.restore_state(&saved).unwrap();
     m.continuous_states(&mut x);
-    assert_eq!(x, POINTS[2].1);
+    assert_eq!(x, points()[2].1);
     // The outputs are the states set.
     let mut values = v.clone();
     m.calculate_outputs(&mut values).unwrap();
-    assert_eq!([values[Var::q.index()], values[Var::qdot.index()], values[Var::z.index()]], POINTS[2].1);
+    assert_eq!([values[Var::q.index()], values[Var::qdot.index()], values[Var::z.index()]], points()[2].1);
 }
 
 // --- through the C functions of FMI 2.0 and 3.0 ---------------------------------------------------
@@ -280,20 +288,20 @@ fn fmi2_model_exchange_functions_round_trip() {
 
         let u = 0.07;
         assert_eq!(f2::set_real::<M>(c, &(Var::u as u32), 1, &u), Fmi2Status::Ok);
-        let x = POINTS[2].1;
+        let x = points()[2].1;
         assert_eq!(me2::set_continuous_states::<M>(c, x.as_ptr(), 3), Fmi2Status::Ok);
         let mut back = [0.0; 3];
         assert_eq!(me2::get_state_vector::<M>(c, "fmi2GetContinuousStates", StateVector::States, back.as_mut_ptr(), 3), Fmi2Status::Ok);
         assert_eq!(back, x);
         let mut dx = [0.0; 3];
         assert_eq!(me2::get_state_vector::<M>(c, "fmi2GetDerivatives", StateVector::Derivatives, dx.as_mut_ptr(), 3), Fmi2Status::Ok);
-        assert_eq!(dx, BallScrew::PAPER.derivative(&x, u));
+        assert_eq!(dx, BallScrew::paper().derivative(&x, u));
         // The locals qddot, zdot are the same derivatives.
         let mut locals = [0.0; 2];
         assert_eq!(f2::get_real::<M>(c, [Var::qddot as u32, Var::zdot as u32].as_ptr(), 2, locals.as_mut_ptr()), Fmi2Status::Ok);
         assert_eq!(locals, [dx[1], dx[2]]);
         // A directional derivative is the Jacobian row times the seed.
-        let (jacobian, torque) = BallScrew::PAPER.jacobian(&x, u);
+        let (jacobian, torque) = BallScrew::paper().jacobian(&x, u);
         let mut sensitivity = [0.0; 2];
         let unknown = [Var::qddot as u32, Var::zdot as u32];
         let known = [Var::qdot as u32, Var::u as u32];
@@ -307,13 +315,13 @@ fn fmi2_model_exchange_functions_round_trip() {
         // FMU state: saved, overwritten, restored.
         let mut state: Fmi2FmuState = std::ptr::null_mut();
         assert_eq!(f2::get_fmu_state::<M>(c, &mut state), Fmi2Status::Ok);
-        let other = POINTS[4].1;
+        let other = points()[4].1;
         assert_eq!(me2::set_continuous_states::<M>(c, other.as_ptr(), 3), Fmi2Status::Ok);
         assert_eq!(f2::set_fmu_state::<M>(c, state), Fmi2Status::Ok);
         assert_eq!(me2::get_state_vector::<M>(c, "fmi2GetContinuousStates", StateVector::States, back.as_mut_ptr(), 3), Fmi2Status::Ok);
         assert_eq!(back, x);
         assert_eq!(me2::get_state_vector::<M>(c, "fmi2GetDerivatives", StateVector::Derivatives, dx.as_mut_ptr(), 3), Fmi2Status::Ok);
-        assert_eq!(dx, BallScrew::PAPER.derivative(&x, u));
+        assert_eq!(dx, BallScrew::paper().derivative(&x, u));
         assert_eq!(f2::free_fmu_state::<M>(c, &mut state), Fmi2Status::Ok);
 
         // Wrong sizes and NULLs are refused, and nothing changes.
@@ -361,19 +369,19 @@ fn fmi3_model_exchange_functions_round_trip() {
         assert_eq!(n, 3);
         let u = -0.1;
         assert_eq!(f3::set_float64::<M>(c, &(Var::u as u32), 1, &u, 1), Fmi3Status::Ok);
-        let x = POINTS[4].1;
+        let x = points()[4].1;
         assert_eq!(me3::set_continuous_states::<M>(c, x.as_ptr(), 3), Fmi3Status::Ok);
         let mut back = [0.0; 3];
         assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetContinuousStates", StateVector::States, back.as_mut_ptr(), 3), Fmi3Status::Ok);
         assert_eq!(back, x);
         let mut dx = [0.0; 3];
         assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetContinuousStateDerivatives", StateVector::Derivatives, dx.as_mut_ptr(), 3), Fmi3Status::Ok);
-        assert_eq!(dx, BallScrew::PAPER.derivative(&x, u));
+        assert_eq!(dx, BallScrew::paper().derivative(&x, u));
         let mut nominals = [0.0; 3];
         assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetNominalsOfContinuousStates", StateVector::Nominals, nominals.as_mut_ptr(), 3), Fmi3Status::Ok);
-        assert_eq!(nominals, BallScrew::PAPER.state_scale());
+        assert_eq!(nominals, BallScrew::paper().state_scale());
 
-        let (jacobian, _) = BallScrew::PAPER.jacobian(&x, u);
+        let (jacobian, _) = BallScrew::paper().jacobian(&x, u);
         let unknown = [Var::zdot as u32];
         let known = [Var::z as u32];
         let seed = [1.0];
@@ -393,7 +401,7 @@ fn fmi3_model_exchange_functions_round_trip() {
 
         let mut state: Fmi3FmuState = std::ptr::null_mut();
         assert_eq!(f3::get_fmu_state::<M>(c, &mut state), Fmi3Status::Ok);
-        let other = POINTS[0].1;
+        let other = points()[0].1;
         assert_eq!(me3::set_continuous_states::<M>(c, other.as_ptr(), 3), Fmi3Status::Ok);
         assert_eq!(f3::set_fmu_state::<M>(c, state), Fmi3Status::Ok);
         assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetContinuousStates", StateVector::States, back.as_mut_ptr(), 3), Fmi3Status::Ok);

@@ -133,7 +133,7 @@ fn tracking_controller(t: f64, x: &[f64; 3]) -> f64 {
     let envelope_rate = 0.2 * a * (-a * t).exp();
     let q_d = envelope * (w * t).sin();
     let qdot_d = envelope_rate * (w * t).sin() + envelope * w * (w * t).cos();
-    let u = 40.0 * (q_d - x[0]) + 4.0 * (qdot_d - x[1]) + 0.088 * (qdot_d / 0.005).tanh();
+    let u = 40.0 * (q_d - x[0]) + 4.0 * (qdot_d - x[1]) + BallScrew::paper().friction.coulomb * (qdot_d / 0.005).tanh();
     u.clamp(-3.0, 3.0)
 }
 
@@ -163,15 +163,15 @@ fn paper_profiles<I: Integrator<3>>(plant: &BallScrew, torque_factor: f64, case:
 
 #[test]
 fn paper_case1_open_loop_profiles_within_1e_8_rad() {
-    paper_profiles::<Dopri5<3>>(&BallScrew::PAPER, 1.0, "case 1");
-    paper_profiles::<Dopri5Ros4<3>>(&BallScrew::PAPER, 1.0, "case 1");
+    paper_profiles::<Dopri5<3>>(&BallScrew::paper(), 1.0, "case 1");
+    paper_profiles::<Dopri5Ros4<3>>(&BallScrew::paper(), 1.0, "case 1");
 }
 
 #[test]
 fn paper_case2_open_loop_profiles_within_1e_8_rad() {
     let plant = BallScrew {
-        friction: BallScrew::PAPER.friction.doubled(),
-        ..BallScrew::PAPER
+        friction: BallScrew::paper().friction.doubled(),
+        ..BallScrew::paper()
     };
     paper_profiles::<Dopri5<3>>(&plant, 2.0, "case 2");
     paper_profiles::<Dopri5Ros4<3>>(&plant, 2.0, "case 2");
@@ -185,7 +185,7 @@ fn paper_closed_loop_like_tracking_within_1e_8_rad() {
 
 fn tracking_with<I: Integrator<3>>() {
     let c = compare::<I>(
-        &BallScrew::PAPER,
+        &BallScrew::paper(),
         tracking_controller,
         CALLS,
         REFERENCE_SUBSTEPS,
@@ -212,7 +212,7 @@ fn paper_runaway_at_3_nm_is_finite_and_accurate() {
 }
 
 fn runaway_with<I: Integrator<3>>() -> Comparison {
-    let c = compare::<I>(&BallScrew::PAPER, |_, _| 3.0, CALLS, REFERENCE_SUBSTEPS);
+    let c = compare::<I>(&BallScrew::paper(), |_, _| 3.0, CALLS, REFERENCE_SUBSTEPS);
     report::<I>("case 1, runaway u = 3", &c);
     assert!(c.max_abs_velocity > 50.0);
     assert!(
@@ -226,7 +226,7 @@ fn runaway_with<I: Integrator<3>>() -> Comparison {
 /// The RK4 reference itself: halving its step must change q by far less than the 1e-8 target.
 #[test]
 fn rk4_reference_is_converged() {
-    let plant = BallScrew::PAPER;
+    let plant = BallScrew::paper();
     let run = |substeps: usize| {
         let mut x = [0.0; 3];
         for n in 0..CALLS {
@@ -343,7 +343,7 @@ fn paper_runaway_stays_stable_at_loose_tolerances() {
 }
 
 fn loose_runaway_with<I: Integrator<3>>() {
-    let plant = BallScrew::PAPER;
+    let plant = BallScrew::paper();
     let shaft = DrivenShaft { plant: &plant, applied_torque: 3.0 };
     let mut reference = [0.0; 3];
     for _ in 0..CALLS {

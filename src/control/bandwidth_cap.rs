@@ -138,30 +138,30 @@ mod tests {
 
     #[test]
     fn the_papers_gains_are_unchanged_at_4_ms() {
-        let g = EffectiveGains::new(true, &BallScrew::PAPER, 0.004, 60.0, 2000.0, rates(), None);
+        let g = EffectiveGains::new(true, &BallScrew::paper(), 0.004, 60.0, 2000.0, rates(), None);
         assert_eq!((g.beta, g.eta, g.ratio), (60.0, 2000.0, 1.0));
         assert_eq!(dob_bandwidth(true, 0.004, 200.0), 200.0);
         let pid = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
-        assert_eq!(pid_gains(true, &BallScrew::PAPER, 0.004, pid), pid);
+        assert_eq!(pid_gains(true, &BallScrew::paper(), 0.004, pid), pid);
     }
 
     #[test]
     fn the_reaching_pole_stays_at_or_above_zero_and_the_powers_follow() {
         for h in [0.005, 0.008, 0.01, 0.05] {
-            let g = EffectiveGains::new(true, &BallScrew::PAPER, h, 60.0, 2000.0, rates(), None);
-            let a = g.beta * h / BallScrew::PAPER.inertia;
+            let g = EffectiveGains::new(true, &BallScrew::paper(), h, 60.0, 2000.0, rates(), None);
+            let a = g.beta * h / BallScrew::paper().inertia;
             assert!((a - REACHING_LIMIT).abs() < 1e-12, "h {h}: a = {a}");
             let r = g.ratio;
             assert!(r < 1.0);
             assert!((g.eta - 2000.0 * r * r).abs() < 1e-9 && (g.rates.output_weight - 1e4 * r * r).abs() < 1e-6);
         }
-        let off = EffectiveGains::new(false, &BallScrew::PAPER, 0.01, 60.0, 2000.0, rates(), Some(50.0));
+        let off = EffectiveGains::new(false, &BallScrew::paper(), 0.01, 60.0, 2000.0, rates(), Some(50.0));
         assert_eq!((off.beta, off.eta), (60.0, 2000.0));
     }
 
     #[test]
     fn with_the_velocity_observer_the_adaptation_stays_below_its_bandwidth() {
-        let p = BallScrew::PAPER;
+        let p = BallScrew::paper();
         let g = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), Some(50.0));
         assert_eq!(g.beta, 60.0);
         assert!(((g.eta / p.inertia).sqrt() - ADAPTATION_LIMIT * 50.0).abs() < 1e-9, "{}", g.eta);
@@ -173,7 +173,7 @@ mod tests {
 
     #[test]
     fn the_coupling_weight_caps_the_coupling_frequency() {
-        let p = BallScrew::PAPER;
+        let p = BallScrew::paper();
         for h in [0.004, 0.008, 0.01] {
             let limit = coupling_limit_squared(true, &p, h);
             for phi in [-400.0, -215.0, -50.0, 0.0, 86.4] {

@@ -134,7 +134,7 @@ fn defaults_are_the_interface_defaults() {
     let p = ControllerParams::default();
     assert_eq!((p.mode, p.reference, p.rfnn_seed), (2, 1, 0));
     assert_eq!(p.sample_period, 0.004);
-    assert_eq!(p.nominal, BallScrew::PAPER);
+    assert_eq!(p.nominal, BallScrew::paper());
     assert_eq!((p.c1, p.c2, p.beta, p.k1, p.eta, p.u_max), (2.0, 1.0, 60.0, 0.0, 2000.0, 3.0));
     assert_eq!((p.rfnn_e_scale, p.rfnn_edot_scale), (1e-3, 1e-2));
     assert_eq!((p.rfnn_lr_w, p.rfnn_lr_m, p.rfnn_lr_sigma, p.rfnn_lr_r), (1e4, 1.0, 1.0, 1.0));
@@ -175,7 +175,7 @@ fn validation_names_the_parameter() {
     );
     assert!(err(ControllerParams { reference: -1, ..d }).starts_with("reference = -1 must be"));
     let nominal = |j: f64, f: LuGreParams| BallScrew { inertia: j, friction: f };
-    let lg = LuGreParams::PAPER;
+    let lg = LuGreParams::paper();
     assert_eq!(err(ControllerParams { nominal: nominal(0.0, lg), ..d }), "J = 0 must be > 0");
     assert_eq!(
         err(ControllerParams { nominal: nominal(0.246, LuGreParams { stiffness: -1.0, ..lg }), ..d }),
@@ -207,7 +207,7 @@ fn control_does_not_change_state_and_advance_returns_the_same_output() {
         assert_eq!(a, b);
         let c = ctrl.advance_sample(t, x[0], x[1], &ext).unwrap();
         assert_eq!(a, c, "advance_sample must return the output at the sample instant");
-        x = integrate_plant(&BallScrew::PAPER, x, c.u, 0.004, 1e-4);
+        x = integrate_plant(&BallScrew::paper(), x, c.u, 0.004, 1e-4);
     }
     // Direct feedthrough: u reacts to q at the same instant.
     let u0 = ctrl.control(2.0, x[0], x[1], &ext).u;
@@ -263,7 +263,7 @@ fn a_failed_sample_leaves_every_mode_as_it_was() {
 /// obeys `J*sdot = -beta*s`, so `s(t) = s(0)*exp(-beta*t/J)`. Continuous time (law inside RK4).
 #[test]
 fn smc_on_the_exact_nominal_model_drives_s_to_zero() {
-    let plant = BallScrew::PAPER;
+    let plant = BallScrew::paper();
     let gains = SlidingModeGains { c1: 2.0, c2: 1.0, beta: 60.0 };
     let nf = plant.friction;
     // State [q, qdot, z, integral of e]; initial error 0.01 rad.
@@ -356,7 +356,7 @@ fn saturation_and_anti_windup_in_the_controller() {
             }
         }
         overshoot = overshoot.max(x[0] - 1.0);
-        x = integrate_plant(&BallScrew::PAPER, x, out.u, 0.004, 1e-4);
+        x = integrate_plant(&BallScrew::paper(), x, out.u, 0.004, 1e-4);
     }
     println!("step of 1 rad, mode {mode}: {saturated_samples} saturated samples, overshoot {overshoot:.3e}, final error {:.3e}", 1.0 - x[0]);
     assert!(saturated_samples > 10, "the test should saturate ({saturated_samples})");
@@ -397,8 +397,8 @@ fn a_sample_allocates_nothing_and_is_cheap() {
 
 #[test]
 fn closed_loop_paper_claims() {
-    let case1 = BallScrew::PAPER;
-    let case2 = BallScrew { inertia: 0.246, friction: LuGreParams::PAPER.doubled() };
+    let case1 = BallScrew::paper();
+    let case2 = BallScrew { inertia: 0.246, friction: LuGreParams::paper().doubled() };
     let names = ["SMC", "SOB", "SOB+RFNR"];
     let mut table = Vec::new();
     let duration = 40.0;
@@ -452,7 +452,7 @@ fn low_beta_chatters() {
     // Outside the beta window (docs/paper-notes.md pitfalls: about [35, 120] at 4 ms) the observer's
     // positive feedback through Phi < 0 makes the loop chatter; the du metric must see it.
     for mode in [1, 2] {
-        let run = simulate(&BallScrew::PAPER, ControllerParams { beta: 10.0, ..with_mode(mode) }, 20.0);
+        let run = simulate(&BallScrew::paper(), ControllerParams { beta: 10.0, ..with_mode(mode) }, 20.0);
         let du = run.max_du(1.0);
         println!("beta = 10, mode {mode}: max |du| = {du:.3} N.m, peak e = {:.3e}", run.peak_e(0.0, 20.0));
         assert!(du > 0.05, "beta = 10 in mode {mode} should chatter, max |du| = {du}");
@@ -464,7 +464,7 @@ fn low_beta_chatters() {
 #[ignore]
 fn variants() {
     use super::rfnn::LearningSignal;
-    let case2 = BallScrew { inertia: 0.246, friction: LuGreParams::PAPER.doubled() };
+    let case2 = BallScrew { inertia: 0.246, friction: LuGreParams::paper().doubled() };
     let d = ControllerParams::default();
     let variants: [(&str, ControllerParams); 6] = [
         ("defaults", d),
@@ -475,7 +475,7 @@ fn variants() {
         ("Ts = 2 ms", ControllerParams { sample_period: 0.002, ..d }),
     ];
     for (name, p) in variants {
-        for (case, plant) in [(1, BallScrew::PAPER), (2, case2)] {
+        for (case, plant) in [(1, BallScrew::paper()), (2, case2)] {
             let run = simulate(&plant, p, 40.0);
             println!(
                 "{name:<22} case {case}: RMS e {:.3e}  peak e {:.3e}  max|du| {:.3e}",
@@ -487,7 +487,7 @@ fn variants() {
 
 #[test]
 fn retune_changes_gains_keeps_states_and_refuses_the_rest() {
-    let plant = BallScrew::PAPER;
+    let plant = BallScrew::paper();
     let params = with_mode(2);
     let mut ctrl = FrictionController::new(params).unwrap();
     let mut x = [0.0; 3];

@@ -64,7 +64,7 @@ mod tests {
 
     #[test]
     fn converges_to_a_constant_disturbance_at_the_filter_rate() {
-        let nominal = BallScrew::PAPER;
+        let nominal = BallScrew::paper();
         let (h, w) = (0.004, 50.0);
         let shaft = RigidShaft::new(&nominal, h);
         let mut dob = DisturbanceObserver::new(&nominal, h, w);

@@ -272,7 +272,7 @@ mod tests {
     fn map() -> FrictionMap {
         FrictionMap::new(
             FrictionMapConfig { velocity_range: 0.075, rate: 20.0, leakage: 0.0 },
-            &LuGreParams::PAPER,
+            &LuGreParams::paper(),
             0.004,
         )
     }
@@ -326,7 +326,7 @@ mod tests {
     fn desired_bristles_follow_eq_2() {
         // At constant qdot_d the deflection settles at sign(v)*g(v) and T_nom at the steady-state
         // friction; compare a fine explicit integration of eq. 2 over a ramp.
-        let p = LuGreParams::PAPER;
+        let p = LuGreParams::paper();
         let mut m = map();
         let v = 0.03;
         for _ in 0..2000 {
@@ -362,7 +362,7 @@ mod tests {
         // dF/dt = rate*(phi0^2 + phi1^2)*u_hat: a ramp while the signal is held; the scale ramps too.
         let gain = (1.0 - p.weight).powi(2) + p.weight.powi(2);
         assert!((m.table_value(&p) - 4.0 * 20.0 * gain * 0.01).abs() < 1e-9);
-        let ts = LuGreParams::PAPER.stiction;
+        let ts = LuGreParams::paper().stiction;
         assert!((m.scale() - 4.0 * 20.0 * t_nom / ts * 0.01 / ts).abs() < 1e-9);
         let mut leaky = FrictionMap { config: FrictionMapConfig { leakage: 2.0, ..m.config }, ..map() };
         for _ in 0..100_000 {

@@ -176,7 +176,7 @@ mod tests {
 
     #[test]
     fn laws_add_their_terms() {
-        let plant = BallScrew::PAPER;
+        let plant = BallScrew::paper();
         let gains = SlidingModeGains { c1: 2.0, c2: 1.0, beta: 60.0 };
         let r = ReferenceSample { position: 0.1, velocity: 0.02, acceleration: 0.3 };
         let err = TrackingError { position: 1e-3, velocity: -2e-3 };
@@ -196,7 +196,7 @@ mod tests {
         assert_eq!(control_law(Mode::SmcDob, u0, &c), u0 + 0.2);
         assert_eq!(control_law(Mode::Pid, u0, &c), u0);
         assert_eq!(control_law(Mode::SobMap, u0, &c), u0 + 0.1 + 0.03 + 0.001);
-        let _ = LuGreParams::PAPER;
+        let _ = LuGreParams::paper();
     }
 
     #[test]

@@ -162,7 +162,7 @@ mod tests {
 
     #[test]
     fn exponential_step_matches_free_decay_and_constant_forcing() {
-        let nominal = BallScrew::PAPER;
+        let nominal = BallScrew::paper();
         let h = 0.004;
         let mut obs = FrictionStateObserver::new(&nominal, 0.0, h, f64::INFINITY);
         let a = 86.4 / 4.7;
@@ -188,8 +188,8 @@ mod tests {
     /// is a central finite difference of the RK4 trajectory, independent of the formulas.
     #[test]
     fn error_dynamics_hold_along_a_trajectory() {
-        let nominal = BallScrew::PAPER;
-        let plant = BallScrew { inertia: 0.246, friction: LuGreParams::PAPER.doubled() };
+        let nominal = BallScrew::paper();
+        let plant = BallScrew { inertia: 0.246, friction: LuGreParams::paper().doubled() };
         let gains = SlidingModeGains { c1: 2.0, c2: 1.0, beta: 60.0 };
         let (k1, eta, u_max) = (0.5, 2000.0, 0.2);
         let obs = FrictionStateObserver::new(&nominal, k1, 0.004, f64::INFINITY); // h unused here

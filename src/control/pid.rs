@@ -77,7 +77,7 @@ mod tests {
 
     #[test]
     fn tuning_places_a_triple_pole() {
-        let nominal = BallScrew::PAPER;
+        let nominal = BallScrew::paper();
         let w = PidGains::bandwidth_for_derivative_gain(&nominal, 60.0);
         assert!((w - 64.75 / 0.738).abs() < 1e-12);
         let g = PidGains::tuned(&nominal, w);
@@ -94,7 +94,7 @@ mod tests {
     #[test]
     fn sampled_loop_on_the_nominal_rigid_body_tracks_a_ramp() {
         // The sampled loop at 4 ms is stable and, with the feedforward, exact on a ramp.
-        let nominal = BallScrew::PAPER;
+        let nominal = BallScrew::paper();
         let h = 0.004;
         let gains = PidGains::tuned(&nominal, PidGains::bandwidth_for_derivative_gain(&nominal, 60.0));
         let shaft = RigidShaft::new(&nominal, h);

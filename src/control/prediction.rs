@@ -131,7 +131,7 @@ mod tests {
 
     #[test]
     fn one_sample_solution_is_exact_for_a_constant_disturbance() {
-        let nominal = BallScrew::PAPER;
+        let nominal = BallScrew::paper();
         let p = RigidShaft::new(&nominal, 0.004);
         let (q, v) = p.advance(0.1, 0.05, 0.7, 0.2);
         let (q_ref, v_ref) = integrate(&nominal, 0.1, 0.05, 0.7, |_| 0.2, 0.0, 0.004);
@@ -141,7 +141,7 @@ mod tests {
 
     #[test]
     fn measured_disturbance_is_recovered_exactly_when_constant() {
-        let nominal = BallScrew::PAPER;
+        let nominal = BallScrew::paper();
         let h = 0.004;
         let mut p = ShaftPredictor::new(&nominal, h);
         let d = 0.137;
@@ -160,7 +160,7 @@ mod tests {
     #[test]
     fn linear_extrapolation_follows_a_ramp_and_its_error_is_third_order() {
         // d(t) = d0 + r*t: after two measured samples the prediction error in v is O(h^3).
-        let nominal = BallScrew { friction: LuGreParams::PAPER.doubled(), ..BallScrew::PAPER };
+        let nominal = BallScrew { friction: LuGreParams::paper().doubled(), ..BallScrew::paper() };
         let velocity_error = |h: f64| {
             let mut p = ShaftPredictor::new(&nominal, h);
             let d = |t: f64| 0.1 + 40.0 * t * t;

@@ -69,7 +69,7 @@ mod tests {
 
     #[test]
     fn inversion_recovers_the_disturbance_and_the_solution_is_exact() {
-        let shaft = RigidShaft::new(&BallScrew::PAPER, 0.004);
+        let shaft = RigidShaft::new(&BallScrew::paper(), 0.004);
         let (q1, v1) = shaft.advance(0.1, 0.05, 0.7, 0.2);
         assert!((shaft.disturbance(0.05, v1, 0.7) - 0.2).abs() < 1e-12);
         // Against the closed form with the paper's numbers: a = 4.75/0.246.

@@ -201,7 +201,7 @@ mod tests {
     const H: f64 = 0.004;
 
     fn observer(bandwidth: f64) -> VelocityObserver {
-        VelocityObserver::new(&BallScrew::PAPER, H, bandwidth)
+        VelocityObserver::new(&BallScrew::paper(), H, bandwidth)
     }
 
     #[test]
@@ -227,7 +227,7 @@ mod tests {
     /// The rigid body driven exactly (ZOH) by `torque(k)` against the true disturbance `d_true`;
     /// the observer is told `d_model`. Returns the velocity errors per sample.
     fn run_rigid(bandwidth: f64, d_true: f64, d_model: f64, v0: f64, n: usize) -> Vec<f64> {
-        let shaft = RigidShaft::new(&BallScrew::PAPER, H);
+        let shaft = RigidShaft::new(&BallScrew::paper(), H);
         let mut obs = observer(bandwidth);
         let (mut q, mut v) = (0.3, v0);
         let mut errors = vec![];
@@ -258,7 +258,7 @@ mod tests {
     /// on the rigid body by the torque that the observer is given; the measurement is q floored
     /// to whole counts. Returns RMS velocity errors of (backward difference, observer).
     fn quantised_errors(counts: f64, bandwidth: f64) -> (f64, f64) {
-        let nominal = BallScrew::PAPER;
+        let nominal = BallScrew::paper();
         let shaft = RigidShaft::new(&nominal, H);
         let res = std::f64::consts::TAU / counts;
         let mut obs = observer(bandwidth);
@@ -303,7 +303,7 @@ mod tests {
         assert_eq!(VelocitySource::try_from(0), Ok(VelocitySource::Input));
         assert_eq!(VelocitySource::try_from(2), Ok(VelocitySource::Observer));
         assert!(VelocitySource::try_from(3).unwrap_err().starts_with("velocity_source = 3"));
-        let nominal = BallScrew::PAPER;
+        let nominal = BallScrew::paper();
         let input = VelocityEstimator::new(VelocitySource::Input, &nominal, H, 50.0);
         assert_eq!(input.estimate(1.0, 0.25), 0.25);
         let mut diff = VelocityEstimator::new(VelocitySource::Difference, &nominal, H, 50.0);

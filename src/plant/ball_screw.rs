@@ -31,8 +31,11 @@ pub struct BallScrew {
 }
 
 impl BallScrew {
-    /// The paper's plant: the LuGreBallScrew FMU's start values (its variable declaration).
-    pub const PAPER: BallScrew = crate::models::lugre_ball_screw::plant_from(&crate::models::lugre_ball_screw::START_VALUES);
+    /// The paper's plant: the LuGreBallScrew FMU's start values (its variable declaration binds
+    /// them to these fields).
+    pub fn paper() -> BallScrew {
+        crate::models::lugre_ball_screw::PlantParameters::default().shaft
+    }
 
     /// Time derivative of [q, qdot, z] under the total applied torque `u + T_load` (eq. 1, 2).
     #[inline]
@@ -153,7 +156,7 @@ mod tests {
 
     #[test]
     fn derivative_matches_eqs_1_and_2() {
-        let plant = BallScrew::PAPER;
+        let plant = BallScrew::paper();
         let x = [0.1, 0.03, 1e-3];
         let [qdot, qddot, zdot] = plant.derivative(&x, 0.2);
         assert_eq!(qdot, 0.03);
@@ -168,7 +171,7 @@ mod tests {
 
     #[test]
     fn at_rest_the_bristles_hold_the_torque() {
-        let plant = BallScrew::PAPER;
+        let plant = BallScrew::paper();
         // With z = u/sigma0 at rest every derivative vanishes (sticking equilibrium).
         let u = 0.1;
         let d = plant.derivative(&[0.0, 0.0, u / 86.4], u);
@@ -180,7 +183,7 @@ mod tests {
 
     #[test]
     fn driven_shaft_is_the_plant_under_a_held_torque() {
-        let plant = BallScrew { friction: LuGreParams::PAPER.doubled(), ..BallScrew::PAPER };
+        let plant = BallScrew { friction: LuGreParams::paper().doubled(), ..BallScrew::paper() };
         let shaft = DrivenShaft { plant: &plant, applied_torque: -0.3 };
         let x = [0.2, -0.04, -2e-3];
         assert_eq!(shaft.derivative(&x), plant.derivative(&x, -0.3));
@@ -188,10 +191,10 @@ mod tests {
 
     #[test]
     fn state_scale_of_the_paper_set() {
-        assert_eq!(BallScrew::PAPER.state_scale(), [1.0, 0.056, 0.11 / 86.4]);
+        assert_eq!(BallScrew::paper().state_scale(), [1.0, 0.056, 0.11 / 86.4]);
         let state = ShaftState { position: 0.1, velocity: 0.03, bristle_deflection: 1e-3 };
         assert_eq!(ShaftState::from_array(state.to_array()), state);
-        assert!((BallScrew::PAPER.friction_torque(&state) - 0.1108347553570124).abs() < 1e-15);
+        assert!((BallScrew::paper().friction_torque(&state) - 0.1108347553570124).abs() < 1e-15);
     }
 
     /// Central differences of `derivative` in each state component and in the torque.
@@ -217,13 +220,13 @@ mod tests {
     #[test]
     fn jacobian_matches_central_differences_at_stick_slip_and_reversal() {
         let sets = [
-            ("paper", LuGreParams::PAPER),
-            ("case 2", LuGreParams::PAPER.doubled()),
-            ("exponent 1", LuGreParams { stribeck_exponent: 1.0, ..LuGreParams::PAPER }),
-            ("exponent 0.5", LuGreParams { stribeck_exponent: 0.5, ..LuGreParams::PAPER }),
-            ("exponent 2.7", LuGreParams { stribeck_exponent: 2.7, ..LuGreParams::PAPER }),
+            ("paper", LuGreParams::paper()),
+            ("case 2", LuGreParams::paper().doubled()),
+            ("exponent 1", LuGreParams { stribeck_exponent: 1.0, ..LuGreParams::paper() }),
+            ("exponent 0.5", LuGreParams { stribeck_exponent: 0.5, ..LuGreParams::paper() }),
+            ("exponent 2.7", LuGreParams { stribeck_exponent: 2.7, ..LuGreParams::paper() }),
         ];
-        let g0 = LuGreParams::PAPER.stiction / LuGreParams::PAPER.stiffness;
+        let g0 = LuGreParams::paper().stiction / LuGreParams::paper().stiffness;
         let states = [
             ("stick, v = 0", [0.1, 0.0, 0.5 * g0]),
             ("stick, v = 1e-6", [0.1, 1e-6, 0.5 * g0]),
@@ -234,7 +237,7 @@ mod tests {
             ("reversal, v = -0.02, z > 0", [0.2, -0.02, 0.7 * g0]),
         ];
         for (set_name, friction) in sets {
-            let plant = BallScrew { friction, ..BallScrew::PAPER };
+            let plant = BallScrew { friction, ..BallScrew::paper() };
             for (state_name, x) in states {
                 let u = 0.07;
                 let (analytic, input) = plant.jacobian(&x, u);
@@ -265,7 +268,7 @@ mod tests {
     #[test]
     fn jacobian_at_rest_uses_the_mean_of_the_one_sided_slopes() {
         // d zdot/d qdot at v = 0 is 1 (the slopes from either side are 1 -+ sigma0*z/T_s).
-        let plant = BallScrew::PAPER;
+        let plant = BallScrew::paper();
         let z = 1e-3;
         let (jacobian, _) = plant.jacobian(&[0.0, 0.0, z], 0.0);
         assert_eq!(jacobian[(2, 1)], 1.0);
@@ -284,7 +287,7 @@ mod tests {
     #[test]
     fn the_carried_stage_is_the_fresh_derivative_bit_for_bit() {
         use crate::integrate::dopri5_ros4::Dopri5Ros4;
-        let plant = BallScrew::PAPER;
+        let plant = BallScrew::paper();
         let mut carried = Dopri5Ros4::new(1e-10, plant.state_scale());
         let mut fresh = carried.clone();
         let (mut x, mut y) = ([0.0; 3], [0.0; 3]);

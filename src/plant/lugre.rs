@@ -29,8 +29,10 @@ impl LuGreParams {
     pub const NAMES: [&'static str; 7] = ["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"];
 
     /// The paper's Table 1, with sigma2 = 0.05 (docs/paper-notes.md 5) and i = 2: the
-    /// LuGreBallScrew FMU's start values (its variable declaration).
-    pub const PAPER: LuGreParams = super::BallScrew::PAPER.friction;
+    /// LuGreBallScrew FMU's start values (its variable declaration binds them to these fields).
+    pub fn paper() -> LuGreParams {
+        super::BallScrew::paper().friction
+    }
 
     /// Checks the ranges the model needs; the message names the parameter and its value.
     /// `names` gives the user-facing names in the order stiffness, damping, viscous,
@@ -195,7 +197,7 @@ impl LuGreParams {
 mod tests {
     use super::*;
 
-    const P: LuGreParams = LuGreParams::PAPER;
+    static P: std::sync::LazyLock<LuGreParams> = std::sync::LazyLock::new(LuGreParams::paper);
 
     fn close(actual: f64, expected: f64, relative: f64) -> bool {
         (actual - expected).abs() <= relative * expected.abs()
@@ -211,7 +213,7 @@ mod tests {
         // Far above qdot_s only Coulomb remains: 0.088/86.4
         assert!(close(P.g(1.0), 1.0185185185185184e-3, 1e-14));
         // The shape term with a non-integer exponent is defined for v < 0 too.
-        let p = LuGreParams { stribeck_exponent: 1.5, ..P };
+        let p = LuGreParams { stribeck_exponent: 1.5, ..*P };
         let expected = (0.088 + 0.022 * (-(0.5f64).powf(1.5)).exp()) / 86.4;
         assert!(close(p.g(-0.028), expected, 1e-14));
         assert_eq!(p.g(-0.028), p.g(0.028));
@@ -287,11 +289,11 @@ mod tests {
     fn validate_names_the_offending_parameter() {
         let names = ["sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent"];
         assert!(P.validate(names).is_ok());
-        let error = LuGreParams { stiffness: -1.0, ..P }.validate(names).unwrap_err();
+        let error = LuGreParams { stiffness: -1.0, ..*P }.validate(names).unwrap_err();
         assert!(error.contains("sigma0"), "{error}");
-        let error = LuGreParams { stiction: 0.05, ..P }.validate(names).unwrap_err();
+        let error = LuGreParams { stiction: 0.05, ..*P }.validate(names).unwrap_err();
         assert!(error.contains("T_s") && error.contains("T_c"), "{error}");
-        let error = LuGreParams { stribeck_velocity: f64::NAN, ..P }.validate(names).unwrap_err();
+        let error = LuGreParams { stribeck_velocity: f64::NAN, ..*P }.validate(names).unwrap_err();
         assert!(error.contains("qdot_s"), "{error}");
     }
 }

@@ -18,13 +18,9 @@ pub use variables::{Var, INERT_INFO, INFO, START_VALUES, VARIABLES};
 
 use crate::control::controller::{ControlOutput, ControllerParams, Evaluation, FrictionController as Controller};
 use crate::control::delayed::ComputationDelay;
-use crate::control::friction_map::FrictionMapConfig;
-use crate::control::pid::PidGains;
 use crate::control::reference::ReferenceSample;
-use crate::control::rfnn::LearningSignal;
 use crate::finite::all_finite;
 use crate::model::{Model, StepError, Warn};
-use crate::plant::BallScrew;
 
 pub struct FrictionController {
     controller: Controller,
@@ -73,60 +69,36 @@ fn same_instant(a: f64, b: f64) -> bool {
     (a - b).abs() <= SAME_INSTANT * larger(larger(a.abs(), b.abs()), 1.0)
 }
 
-fn integer(name: &str, value: f64) -> Result<i32, String> {
-    if value.fract() == 0.0 && (i32::MIN as f64..=i32::MAX as f64).contains(&value) {
-        Ok(value as i32)
-    } else {
-        Err(format!("{name} = {value} is not an integer"))
+/// Every parameter, typed: the declaration (variables.rs) binds each variable to its field.
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
+pub struct ControllerSettings {
+    /// The sampled law's parameters.
+    pub law: ControllerParams,
+    /// `computation_delay = 1`: u on [t_k, t_k+1) is computed at t_k-1 ([`ComputationDelay`]).
+    pub computation_delay: bool,
+    /// `input_timing`: false = the inputs set before doStep(t, h) are the values at t (the
+    /// standard); true = they are the plant's values at t + h (a master that steps the plant
+    /// first and passes its end-of-step outputs), so the doStep's samples use the inputs taken
+    /// at the end of the step before, and the ones set now belong to t + h.
+    pub input_timing: bool,
+}
+
+/// The FMU's defaults: the parameters at their declared start values.
+impl Default for ControllerSettings {
+    fn default() -> Self {
+        settings(&START_VALUES).expect("the declared start values are valid parameters")
     }
 }
 
-/// The typed parameters from a values array; at [`START_VALUES`] they are
+/// The typed parameters from a values array; at [`START_VALUES`] they are the FMU's defaults.
+pub fn settings(values: &[f64]) -> Result<ControllerSettings, String> {
+    variables::typed_parameters(values)
+}
+
+/// The law's parameters from a values array; at [`START_VALUES`] they are
 /// [`ControllerParams::default`], the FMU's defaults.
 pub fn parameters(values: &[f64]) -> Result<ControllerParams, String> {
-    let get = |v: Var| values[v.index()];
-    let rfnn_learning_signal = match integer("rfnn_learning_signal", get(Var::rfnn_learning_signal))? {
-        0 => LearningSignal::TrackingError,
-        1 => LearningSignal::SlidingVariable,
-        other => return Err(format!("rfnn_learning_signal = {other} must be 0 (e) or 1 (s)")),
-    };
-    Ok(ControllerParams {
-        mode: integer("mode", get(Var::mode))?,
-        reference: integer("reference", get(Var::reference))?,
-        sample_period: get(Var::sample_period),
-        nominal: BallScrew {
-            inertia: get(Var::J),
-            friction: lugre_params_from!(values, Var),
-        },
-        c1: get(Var::c1),
-        c2: get(Var::c2),
-        beta: get(Var::beta),
-        k1: get(Var::k1),
-        eta: get(Var::eta),
-        u_max: get(Var::u_max),
-        rfnn_e_scale: get(Var::rfnn_e_scale),
-        rfnn_edot_scale: get(Var::rfnn_edot_scale),
-        rfnn_lr_w: get(Var::rfnn_lr_w),
-        rfnn_lr_m: get(Var::rfnn_lr_m),
-        rfnn_lr_sigma: get(Var::rfnn_lr_sigma),
-        rfnn_lr_r: get(Var::rfnn_lr_r),
-        rfnn_seed: integer("rfnn_seed", get(Var::rfnn_seed))?,
-        rfnn_learning_signal,
-        dob_bandwidth: get(Var::dob_bandwidth),
-        pid: PidGains { kp: get(Var::pid_kp), ki: get(Var::pid_ki), kd: get(Var::pid_kd) },
-        map: FrictionMapConfig {
-            velocity_range: get(Var::map_velocity_range),
-            rate: get(Var::map_rate),
-            leakage: get(Var::map_leakage),
-        },
-        velocity_source: integer("velocity_source", get(Var::velocity_source))?,
-        velocity_observer_bandwidth: get(Var::velocity_observer_bandwidth),
-        bandwidth_cap: match integer("bandwidth_cap", get(Var::bandwidth_cap))? {
-            0 => false,
-            1 => true,
-            other => return Err(format!("bandwidth_cap = {other} must be 0 (the gains as given) or 1 (capped by the sample period)")),
-        },
-    })
+    Ok(settings(values)?.law)
 }
 
 /// The inputs q, qdot, q_ref, qdot_ref, qddot_ref.
@@ -141,26 +113,6 @@ fn external_reference(x: &[f64; 5]) -> ReferenceSample {
 
 fn evaluate(controller: &Controller, t: f64, x: &[f64; 5]) -> Evaluation {
     controller.evaluate(t, x[0], x[1], &external_reference(x))
-}
-
-/// `input_timing`: false = the inputs set before doStep(t, h) are the values at t (the
-/// standard); true = they are the plant's values at t + h (a master that steps the plant first
-/// and passes its end-of-step outputs), so the doStep's samples use the inputs taken at the end
-/// of the step before, and the ones set now belong to t + h.
-fn input_timing(values: &[f64]) -> Result<bool, String> {
-    match integer("input_timing", values[Var::input_timing.index()])? {
-        0 => Ok(false),
-        1 => Ok(true),
-        other => Err(format!("input_timing = {other} must be 0 (inputs set before doStep(t, h) are the values at t) or 1 (they are the plant's values at t + h: a master that steps the plant first)")),
-    }
-}
-
-fn computation_delay(values: &[f64]) -> Result<bool, String> {
-    match integer("computation_delay", values[Var::computation_delay.index()])? {
-        0 => Ok(false),
-        1 => Ok(true),
-        other => Err(format!("computation_delay = {other} must be 0 (none, direct feedthrough) or 1 (one sample, predicted)")),
-    }
 }
 
 impl FrictionController {
@@ -312,10 +264,12 @@ impl Model for FrictionController {
     crate::generated_description!("FrictionController");
 
     fn new(values: &[f64], start_time: f64) -> Result<Self, String> {
-        let controller = Controller::new(parameters(values)?)?;
+        let settings = settings(values)?;
+        let controller = Controller::new(settings.law)?;
         let x = inputs(values);
-        let current_inputs = input_timing(values)?.then_some(x);
-        let delay = computation_delay(values)?
+        let current_inputs = settings.input_timing.then_some(x);
+        let delay = settings
+            .computation_delay
             .then(|| ComputationDelay::new(&controller, start_time, x[0], x[1], &external_reference(&x)));
         if let Some(delay) = &delay {
             if !delay.is_finite() {
@@ -485,6 +439,35 @@ mod tests {
     }
 
     const H: f64 = 0.004;
+
+    #[test]
+    fn the_declaration_binds_every_field() {
+        // A field no variable writes would keep its start, and the two starts differ in every field.
+        let over = |start| variables::typed_parameters_over(start, &START_VALUES).unwrap();
+        assert_eq!(over(crate::parameters::zeroed()), over(crate::parameters::filled(1)));
+        assert_eq!(ControllerSettings::default().law, ControllerParams::default());
+    }
+
+    #[test]
+    fn the_integer_codes_are_refused_with_their_meanings() {
+        let with = |var: Var, x: f64| {
+            let mut values = START_VALUES;
+            values[var.index()] = x;
+            settings(&values).unwrap_err()
+        };
+        assert_eq!(with(Var::rfnn_learning_signal, 2.0), "rfnn_learning_signal = 2 must be 0 (e) or 1 (s)");
+        assert_eq!(with(Var::bandwidth_cap, -1.0), "bandwidth_cap = -1 must be 0 (the gains as given) or 1 (capped by the sample period)");
+        assert_eq!(with(Var::computation_delay, 2.0), "computation_delay = 2 must be 0 (none, direct feedthrough) or 1 (one sample, predicted)");
+        assert_eq!(
+            with(Var::input_timing, 3.0),
+            "input_timing = 3 must be 0 (inputs set before doStep(t, h) are the values at t) or 1 (they are the plant's values at t + h: a master that steps the plant first)"
+        );
+        assert_eq!(with(Var::mode, 6.0), "mode = 6 must be 0 (SMC), 1 (SOB), 2 (SOB+RFNR), 3 (SMC+DOB), 4 (PID) or 5 (SOB+map)");
+        assert_eq!(with(Var::reference, 2.0), "reference = 2 must be 0 (external inputs) or 1 (paper profile)");
+        assert_eq!(with(Var::velocity_source, 3.0), "velocity_source = 3 must be 0 (qdot input), 1 (backward difference of q) or 2 (observer)");
+        assert_eq!(with(Var::rfnn_seed, 0.5), "rfnn_seed = 0.5 is not an integer");
+        assert_eq!(with(Var::mode, 1.5), "mode = 1.5 is not an integer");
+    }
 
     /// The default controller (with `computation_delay` and `velocity_source`) after ten samples
     /// of a slow ramp.

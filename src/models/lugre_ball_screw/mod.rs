@@ -2,7 +2,7 @@
 
 mod variables;
 
-pub use variables::{Var, INERT_INFO, INFO, START_VALUES, VARIABLES};
+pub use variables::{Var, CASE2, INERT_INFO, INFO, START_VALUES, VARIABLES};
 
 use crate::integrate::dopri5_ros4::Dopri5Ros4;
 use crate::integrate::{IntegrationError, StepMemory};
@@ -40,9 +40,30 @@ fn applied_torque(values: &[f64]) -> f64 {
     values[Var::u.index()] + values[Var::T_load.index()]
 }
 
-/// The plant from a values array: J and the LuGre parameters (unchecked).
-pub const fn plant_from(values: &[f64]) -> BallScrew {
-    BallScrew { inertia: values[Var::J.index()], friction: lugre_params_from!(values, Var) }
+/// Every parameter, typed: the declaration (variables.rs) binds each variable to its field.
+#[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
+pub struct PlantParameters {
+    /// J and the LuGre parameters.
+    pub shaft: BallScrew,
+    /// q0, qdot0, z0.
+    pub initial: ShaftState,
+    /// Counts per revolution of the encoder; 0 = ideal sensor.
+    pub encoder_counts: i32,
+    /// Local error tolerance of the integrator, relative to the state scale.
+    pub integrator_tolerance: f64,
+}
+
+/// The FMU's defaults: the parameters at their declared start values.
+impl Default for PlantParameters {
+    fn default() -> Self {
+        plant_parameters(&START_VALUES).expect("the declared start values convert")
+    }
+}
+
+/// The typed parameters from a values array (unchecked but for the integers); at
+/// [`START_VALUES`] they are the FMU's defaults.
+pub fn plant_parameters(values: &[f64]) -> Result<PlantParameters, String> {
+    variables::typed_parameters(values)
 }
 
 impl LuGreBallScrew {
@@ -70,27 +91,22 @@ impl Model for LuGreBallScrew {
     crate::generated_description!("LuGreBallScrew");
 
     fn new(values: &[f64], _start_time: f64) -> Result<Self, String> {
-        let get = |v: Var| values[v.index()];
-        let inertia = finite("J", get(Var::J))?;
+        let PlantParameters { shaft: plant, initial: state, encoder_counts, integrator_tolerance } = plant_parameters(values)?;
+        let inertia = finite("J", plant.inertia)?;
         if inertia <= 0.0 {
             return Err(format!("J = {inertia} must be > 0"));
         }
-        let friction = lugre_params_from!(values, Var);
-        friction.validate(LuGreParams::NAMES)?;
-        let encoder_counts = get(Var::encoder_counts) as i32;
+        plant.friction.validate(LuGreParams::NAMES)?;
         if encoder_counts < 0 {
             return Err(format!("encoder_counts = {encoder_counts} must be >= 0"));
         }
-        let tolerance = finite("integrator_tolerance", get(Var::integrator_tolerance))?;
+        let tolerance = finite("integrator_tolerance", integrator_tolerance)?;
         if !(tolerance > 0.0 && tolerance <= 1e-3) {
             return Err(format!("integrator_tolerance = {tolerance} must be in (0, 1e-3]"));
         }
-        let state = ShaftState {
-            position: finite("q0", get(Var::q0))?,
-            velocity: finite("qdot0", get(Var::qdot0))?,
-            bristle_deflection: finite("z0", get(Var::z0))?,
-        };
-        let plant = BallScrew { inertia, friction };
+        finite("q0", state.position)?;
+        finite("qdot0", state.velocity)?;
+        finite("z0", state.bristle_deflection)?;
         check_dynamics(&plant, &state).map_err(|what| {
             format!(
                 "the initial state q0 = {:?}, qdot0 = {:?}, z0 = {:?} gives a non-finite {what}",
@@ -156,7 +172,7 @@ impl Model for LuGreBallScrew {
     fn retune(&mut self, values: &[f64]) -> Result<(), String> {
         // Friction changes from the next step on; the shaft state (z included) is kept, and so is
         // the integrator's step memory, under the error scale of the new parameters.
-        let friction = lugre_params_from!(values, Var);
+        let friction = plant_parameters(values)?.shaft.friction;
         friction.validate(LuGreParams::NAMES)?;
         let plant = BallScrew { friction, ..self.plant };
         check_dynamics(&plant, &self.state)
