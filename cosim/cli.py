@@ -56,6 +56,7 @@ def _delays(text):
 
 
 from .loop import require_fmus as _check_fmus  # noqa: E402
+from .fmu import DEFAULT_STEP
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -68,7 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     def common(sp):
         sp.add_argument("--stop", type=_positive, default=40.0, help="stop time [s] (default 40)")
-        sp.add_argument("--step", type=_positive, default=0.004, help="communication step [s] (default 0.004)")
+        sp.add_argument("--step", type=_positive, default=DEFAULT_STEP, help=f"communication step [s] (default {DEFAULT_STEP})")
 
     r = sub.add_parser("run", help="one scenario, traces to CSV")
     r.add_argument("--mode", type=_mode, default=2, help="0|1|2 or SMC|SOB|SOB+RFNR (default SOB+RFNR)")

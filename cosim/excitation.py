@@ -50,9 +50,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from .fmu import DEFAULT_STEP, declared
 
-# The paper's T_s: the default guess of the break-away torque.
-DEFAULT_TORQUE_SCALE = 0.11
+# The paper's T_s (the plant's declared default): the default guess of the break-away torque.
+DEFAULT_TORQUE_SCALE = declared("LuGreBallScrew").start_values()["T_s"]
 DWELL = 2.0  # s at u = 0 between episodes
 
 PRESLIDING_STEPS = (0.25, 0.5)
@@ -101,7 +102,7 @@ def pieces(torque_scale: float = DEFAULT_TORQUE_SCALE) -> list[tuple[str, float,
     return out
 
 
-def design(torque_scale: float = DEFAULT_TORQUE_SCALE, sample_period: float = 0.004,
+def design(torque_scale: float = DEFAULT_TORQUE_SCALE, sample_period: float = DEFAULT_STEP,
            tread: int = 5) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(time, u, part index) at the sample period; u is held over `tread` samples (a staircase
     on ramps and the sine), parts index `pieces(torque_scale)`."""
@@ -127,7 +128,7 @@ def design(torque_scale: float = DEFAULT_TORQUE_SCALE, sample_period: float = 0.
     return t, u, part
 
 
-def write_design_csv(path, torque_scale: float = DEFAULT_TORQUE_SCALE, sample_period: float = 0.004,
+def write_design_csv(path, torque_scale: float = DEFAULT_TORQUE_SCALE, sample_period: float = DEFAULT_STEP,
                      tread: int = 5) -> Path:
     """Writes the design as CSV with columns time,u."""
     t, u, _ = design(torque_scale, sample_period, tread)
@@ -184,7 +185,7 @@ def closed_loop_pieces(speeds=CL_SPEEDS, segments: int = CL_SEGMENTS, hold: floa
     return out
 
 
-def closed_loop_design(sample_period: float = 0.004, **kw) -> dict:
+def closed_loop_design(sample_period: float = DEFAULT_STEP, **kw) -> dict:
     """{"time", "q_ref", "qdot_ref", "qddot_ref"} at the sample period (`closed_loop_pieces`)."""
     if not 0 < sample_period <= 0.1:
         raise ValueError(f"sample_period must be in (0, 0.1] s, not {sample_period}")
@@ -213,7 +214,7 @@ def closed_loop_design(sample_period: float = 0.004, **kw) -> dict:
     return {"time": t, "q_ref": q, "qdot_ref": qdot, "qddot_ref": qddot}
 
 
-def write_closed_loop_csv(path, sample_period: float = 0.004, **kw) -> Path:
+def write_closed_loop_csv(path, sample_period: float = DEFAULT_STEP, **kw) -> Path:
     d = closed_loop_design(sample_period, **kw)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -11,6 +11,10 @@
   per-step calls), `raw*` calls that return the status instead of raising (for the error tests),
   `close`. Reset and FMU state are fmpy's own methods (reset, getFMUstate / getFMUState, ...).
 - `Slave(fmu, name, start_values)`: an instantiated and initialized Co-Simulation instance.
+- `declared(model)`: the committed modelDescription of "LuGreBallScrew" or "FrictionController"
+  (rendered from the Rust variable declaration, kept current by a test), for the defaults, units
+  and default experiment without an FMU at hand; `DEFAULT_STEP` is its communication step;
+  `study_case(fmu, "case2")` the parameter factors of a case the description's annotation names.
 """
 
 from __future__ import annotations
@@ -18,8 +22,10 @@ from __future__ import annotations
 import itertools
 import tempfile
 import weakref
+import xml.etree.ElementTree as ET
 from ctypes import byref, c_bool, c_double, c_int, c_int32, c_uint, c_uint32
 from functools import lru_cache
+from pathlib import Path
 
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
@@ -50,6 +56,41 @@ class Archive:
         """Declared start values of the parameters, by name."""
         return {v.name: float(v.start) for v in self.md.modelVariables
                 if v.causality == "parameter" and v.start is not None}
+
+
+# The descriptions build.rs renders from the variable declarations (tests/model_descriptions.rs
+# checks that these copies are the ones the build embeds).
+DESCRIPTIONS = Path(__file__).resolve().parent.parent / "modelDescription"
+
+
+@lru_cache(maxsize=None)
+def declared(model: str) -> Archive:
+    """The declared description of `model` ("LuGreBallScrew", "FrictionController"), not extracted."""
+    path = DESCRIPTIONS / f"{model}.xml"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: the committed model descriptions are not there (a checkout of "
+                                "the repository has them)")
+    return Archive(read_model_description(str(path)), DESCRIPTIONS, path)
+
+
+def declared_units(model: str) -> dict:
+    """The unit of each of `model`'s variables that has one, by name."""
+    return {v.name: v.unit for v in declared(model).md.modelVariables if v.unit}
+
+
+def study_case(fmu, name: str) -> dict:
+    """{parameter: factor} of the parameter set `name` ("case2") that the FMU's description
+    declares in its vendor annotation (`<StudyCase name=... factor=... parameters=...>`)."""
+    archive = unpack(fmu)
+    path = Path(archive.path) if archive.path and archive.path.endswith(".xml") else Path(archive.unzipdir) / "modelDescription.xml"
+    for case in ET.parse(path).getroot().iter("StudyCase"):
+        if case.get("name") == name:
+            return {parameter: float(case.get("factor")) for parameter in case.get("parameters").split()}
+    raise KeyError(f"{path} declares no study case {name!r}")
+
+
+# The default experiment's communication step: the controller's sample period.
+DEFAULT_STEP = float(declared("FrictionController").md.defaultExperiment.stepSize)
 
 
 _EXTRACTED = tempfile.TemporaryDirectory(prefix="cosim-")  # removed at interpreter exit

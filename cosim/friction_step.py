@@ -32,7 +32,7 @@ def shortest_stop() -> float:
 
 
 def changes(plant_fmu=PLANT_FMU) -> dict:
-    """{STEP_TIME: {"plant.T_c": 2*T_c, ...}}, from the plant's declared start values, for
+    """{STEP_TIME: {"plant.T_c": CASE2_FACTORS["T_c"]*T_c, ...}}, from the plant's declared start values, for
     closed_loop(changes=...)."""
     defaults = start_values(plant_fmu)
     return {STEP_TIME: {f"plant.{name}": defaults[name] * f for name, f in CASE2_FACTORS.items()}}

@@ -33,13 +33,13 @@ from . import lugre_sim
 from .identify_baseline import fit_baseline
 from .identify_log import Log, as_log, encoder_resolution, read_log, smooth_span, write_log  # noqa: F401 (API)
 from .loop import PLANT_FMU
-from .fmu import Slave
+from .fmu import DEFAULT_STEP, Slave, declared
 
 FRICTION = ("T_c", "T_s", "qdot_s", "stribeck_exponent", "sigma2", "sigma0", "sigma1")
 PARAMETERS = F.PARAMETERS          # the friction seven, J, T_offset
 STATIC = FRICTION[:5]
 DYNAMIC = FRICTION[5:]
-DEFAULT_J = 0.246
+DEFAULT_J = declared("LuGreBallScrew").start_values()["J"]
 DEFAULT_BUDGET = 55.0              # s of CPU time for the fit, all stages (identify_fit.clock)
 WINDOWS = (0.3, 0.6)               # multiple-shooting window lengths [s]: stage 3, stage 4
 UNITS = {"rotary": {"torque": "N.m", "position": "rad", "inertia": "kg.m2"},
@@ -350,7 +350,7 @@ def case2_plant() -> dict:
     return out
 
 
-def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_counts: int = 40_000,
+def identify_then_control(stop: float = 40.0, step: float = DEFAULT_STEP, encoder_counts: int = 40_000,
                           torque_scale: float = CASE2_TORQUE_SCALE, J: float | None = None, progress=None,
                           budget: float = DEFAULT_BUDGET, design_kw: dict | None = None) -> dict:
     """Identifies the case-2 plant from a closed-loop log (the controller FMU in mode 0, SMC,

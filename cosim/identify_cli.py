@@ -1,10 +1,10 @@
 """`python -m cosim identify`: the command line of cosim.identify (kept out of cli.py).
 
-  python -m cosim identify --design ref.csv --closed-loop [--sample-period 0.004]
+  python -m cosim identify --design ref.csv --closed-loop [--sample-period H]
   python -m cosim identify --simulate ref.csv --closed-loop --set T_c=0.15 ... [--noise 0.002] --log log.csv
-  python -m cosim identify --design design.csv [--torque-scale 0.11]          (the open-loop design)
+  python -m cosim identify --design design.csv [--torque-scale T_S]          (the open-loop design)
   python -m cosim identify --simulate design.csv --set T_c=0.15 ... --log log.csv
-  python -m cosim identify log.csv --out params.json [--J 0.246] [--axis linear]
+  python -m cosim identify log.csv --out params.json [--J J] [--axis linear]
                            [--validate log2.csv | --holdout 0.3] [--budget 50] [--accept-poor-fit]
 """
 
@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from .fmu import DEFAULT_STEP
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -44,8 +45,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="--design/--simulate: the closed-loop experiment (the controller FMU tracks a reference)")
     i.add_argument("--mode", type=int, default=0, help="--simulate --closed-loop: controller mode, 0 (SMC) or 4 (PID)")
     i.add_argument("--torque-scale", type=float, default=None,
-                   help="--design (open loop): rough guess of the break-away torque T_s [N.m] (default 0.11)")
-    i.add_argument("--sample-period", type=float, default=0.004, help="--design: sample period [s] (default 0.004)")
+                   help="--design (open loop): rough guess of the break-away torque T_s [N.m] (default: the plant FMU's T_s start value)")
+    i.add_argument("--sample-period", type=float, default=DEFAULT_STEP, help=f"--design: sample period [s] (default {DEFAULT_STEP})")
     i.add_argument("--simulate", type=Path, metavar="DESIGN.csv",
                    help="run a design on the FMU(s) and write the log (--log) instead of identifying")
     i.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -112,7 +113,7 @@ def _simulate(args, parser) -> int:
             parser.error(str(exc))
     else:
         data = np.loadtxt(args.simulate, delimiter=",", skiprows=1, ndmin=2)
-        J = plant.pop("J", 0.246 if args.J is None else args.J)
+        J = plant.pop("J", I.DEFAULT_J if args.J is None else args.J)
         u = data[:, 1]
         if args.noise > 0:
             u_plant = u + args.noise * np.random.default_rng(0).standard_normal(len(u))

@@ -10,7 +10,7 @@ import numpy as np
 
 from fmpy.fmi1 import FMICallException
 
-from .fmu import Slave, start_values
+from .fmu import DEFAULT_STEP, Slave, declared, start_values, study_case
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,8 +40,9 @@ CONTROLLER_FMU = DIST / "FrictionController.fmu"
 PLANT_OUTPUTS = ["q", "qdot", "z", "T_f", "q_meas"]
 CONTROLLER_OUTPUTS = ["u", "q_d", "e", "s", "z_hat", "T_z_hat", "T_d_hat", "U_hat"]
 
-# Case 2 of the paper: the plant's friction torques doubled, the controller keeps nominal values.
-CASE2_FACTORS = {"T_c": 2.0, "T_s": 2.0, "sigma0": 2.0, "sigma1": 2.0, "sigma2": 2.0}
+# Case 2 of the paper: the plant's friction torques scaled, the controller keeps nominal values;
+# {parameter: factor} as the plant's description declares it.
+CASE2_FACTORS = study_case(declared("LuGreBallScrew"), "case2")
 
 
 def case_parameters(case: int, plant_fmu=PLANT_FMU) -> dict:
@@ -50,7 +51,7 @@ def case_parameters(case: int, plant_fmu=PLANT_FMU) -> dict:
         return {}
     if case == 2:
         defaults = start_values(plant_fmu)
-        return {k: defaults[k] * f for k, f in CASE2_FACTORS.items()}
+        return {k: defaults[k] * f for k, f in study_case(plant_fmu, "case2").items()}
     raise ValueError(f"case must be 1 or 2, not {case}")
 
 
@@ -58,7 +59,7 @@ def case_parameters(case: int, plant_fmu=PLANT_FMU) -> dict:
 SCHEMES = ("gauss-seidel", "jacobi", "plant-first")
 
 
-def closed_loop(stop: float = 40.0, step: float = 0.004, mode: int = 2, case: int = 1,
+def closed_loop(stop: float = 40.0, step: float = DEFAULT_STEP, mode: int = 2, case: int = 1,
                 plant_values: dict | None = None, controller_values: dict | None = None,
                 scheme: str = "gauss-seidel", plant_fmu=PLANT_FMU, controller_fmu=CONTROLLER_FMU,
                 plant_outputs=PLANT_OUTPUTS, controller_outputs=CONTROLLER_OUTPUTS,

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 from .loop import closed_loop
 from .metrics import REFERENCE_PERIOD, run_metrics
+from .fmu import DEFAULT_STEP
 
 MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR"}
 # With the modes beyond the paper (cosim/baselines.py, the sensing study).
@@ -40,7 +41,7 @@ class Run:
         return [text for status, _, text in self.traces["messages"] if status >= 1]
 
 
-def run_scenario(mode: int, case: int, stop: float = 40.0, step: float = 0.004,
+def run_scenario(mode: int, case: int, stop: float = 40.0, step: float = DEFAULT_STEP,
                  plant_values: dict | None = None, controller_values: dict | None = None,
                  period: float = REFERENCE_PERIOD, scheme: str = "gauss-seidel", **loop_kwargs) -> Run:
     """One closed loop of `cosim.closed_loop`, timed, with its metrics."""

@@ -24,6 +24,7 @@ import numpy as np
 
 from . import scenarios as S
 from .metrics import REFERENCE_PERIOD, rms, tracking_error, window
+from .fmu import DEFAULT_STEP
 
 ALL_MODES = S.ALL_MODES
 ENCODERS = (0, 40_000, 10_000, 4_000)
@@ -43,7 +44,7 @@ def quantisation_floor(counts: int) -> float:
     return math.pi / counts if counts else 0.0
 
 
-def run_sensing(case: int, mode: int, counts: int, source: int, stop: float = 40.0, step: float = 0.004,
+def run_sensing(case: int, mode: int, counts: int, source: int, stop: float = 40.0, step: float = DEFAULT_STEP,
                 controller_values: dict | None = None) -> S.Run:
     """One loop on plant.q_meas with encoder_counts and velocity_source."""
     return S.run_scenario(mode, case, stop=stop, step=step, plant_values={"encoder_counts": counts},
@@ -86,7 +87,7 @@ def write_sensing_csv(path, rows: list[dict]) -> Path:
     return path
 
 
-def rfnn_learning_runs(stop: float = 40.0, step: float = 0.004) -> dict:
+def rfnn_learning_runs(stop: float = 40.0, step: float = DEFAULT_STEP) -> dict:
     """Case 2, SOB+RFNR in the learning setting, and with its premises frozen."""
     return {"learning": S.run_scenario(2, 2, stop=stop, step=step, controller_values=RFNN_LEARNING),
             "premises frozen": S.run_scenario(2, 2, stop=stop, step=step,
@@ -132,7 +133,7 @@ def sensing_figure(runs: dict, counts: int, path: Path, ideal=None, sob=None) ->
     return F._finish(fig, [ax], path)
 
 
-def sensing(stop: float = 40.0, step: float = 0.004, out="results", modes=tuple(ALL_MODES), encoders=ENCODERS,
+def sensing(stop: float = 40.0, step: float = DEFAULT_STEP, out="results", modes=tuple(ALL_MODES), encoders=ENCODERS,
             sources=SOURCES, cases=S.CASES, figures: bool = True, progress=None) -> dict:
     """The whole table (python -m cosim sensing): writes sensing.md, sensing.csv and
     figures/sensing_case1_abs_error_log.png into `out`."""

@@ -42,6 +42,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .fmu import declared
+
+# The plant's declared defaults (its modelDescription), for the texts below.
+_PLANT = declared("LuGreBallScrew")
+_DEFAULT, _UNIT = _PLANT.start_values(), {n: v.unit for n, v in _PLANT.vars.items()}
+
 # The sweep's names of the modes (its tables and figures).
 ALL_MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR", 3: "SMC+DOB", 4: "PID", 5: "SOB+map"}
 
@@ -54,9 +60,9 @@ DEFAULT_SPEC = {
          "doc": "real friction varies 2-3x with temperature, lubrication and wear: T_c, T_s, sigma0, sigma1 "
                 "and sigma2 of the plant scaled together (case 2 of the paper is 2x)"},
         {"name": "plant.J", "dist": "uniform", "low": 0.8, "high": 1.2, "relative": True,
-         "doc": "inertia +-20 % around 0.246 kg.m2"},
+         "doc": f"inertia +-20 % around {_DEFAULT['J']} {_UNIT['J']}"},
         {"name": "plant.qdot_s", "dist": "uniform", "low": 0.5, "high": 1.5, "relative": True,
-         "doc": "Stribeck velocity +-50 % around 0.056 rad/s"},
+         "doc": f"Stribeck velocity +-50 % around {_DEFAULT['qdot_s']} {_UNIT['qdot_s']}"},
         {"name": "plant.stribeck_exponent", "dist": "uniform", "low": 1.0, "high": 2.0,
          "doc": "exponent i of eq. 4 (the paper: 2)"},
         {"name": "plant.encoder_counts", "dist": "choice", "values": [0, 40000, 100000, 1000000],

@@ -26,6 +26,7 @@ from . import friction_step as FS
 from .loop import CONTROLLER_FMU, PLANT_FMU
 from .metrics import REFERENCE_PERIOD, tracking_error
 from .scenarios import ALL_MODES, CASES, MODES, Run, markdown_table, run_scenario
+from .fmu import DEFAULT_STEP
 
 MASTERS = ("gauss-seidel", "jacobi", "plant-first")
 # What each master needs of the controller beyond computation_delay: a plant-first sequential
@@ -321,7 +322,7 @@ def write_friction_step_csv(path, step_runs: list[StepRun], stop: float) -> Path
 
 # ---- the whole study ----------------------------------------------------------------------
 
-def study(stop: float = 40.0, step: float = 0.004, out="results", figures: bool = True,
+def study(stop: float = 40.0, step: float = DEFAULT_STEP, out="results", figures: bool = True,
           traces_csv: bool = True, progress=sys.stderr, period: float = REFERENCE_PERIOD,
           plant_values: dict | None = None, controller_values: dict | None = None,
           masters=MASTERS, delays=DELAYS, friction_step: bool = True, sensing: bool = True,

@@ -20,6 +20,7 @@ import threading
 from pathlib import Path
 
 from .sweep_worker import resolve
+from .fmu import DEFAULT_STEP
 
 ROOT = Path(__file__).resolve().parents[1]
 _LOCAL = threading.local()   # .procs: {(binary, plant, controller): BatchProcess} of this thread
@@ -104,7 +105,7 @@ def _process(sim: str, plant_fmu: str, controller_fmu: str) -> BatchProcess:
 def run_line(job: dict, stop: float, du_chatter: float) -> dict:
     """A sweep job as a line of `frictionfmu-sim batch`: the same start values in the same
     order as sweep_worker.Pair.run sets them (mode first), the same step and load step."""
-    step = float(job["ctrl"].get("sample_period", job.get("step", 0.004)))
+    step = float(job["ctrl"].get("sample_period", job.get("step", DEFAULT_STEP)))
     line = {"id": [job["draw"], job["mode"]], "stop": stop, "step": step, "plant": dict(job["plant"]),
             "ctrl": {"mode": job["mode"], **job["ctrl"]}, "du_chatter": du_chatter,
             "changes": [[float(when), name, float(value)] for when, name, value in job.get("steps", ())]}

@@ -29,6 +29,7 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 
 from .loop import changes_by_step, exchange
+from .fmu import DEFAULT_STEP
 from .metrics import peak, peak_du_after, rms
 
 _SHIPPED: dict = {}          # sha256 -> local path of an FMU shipped by ShipFMUs (this process)
@@ -164,7 +165,7 @@ def run_one(plant_fmu: str, controller_fmu: str, job: dict, stop: float, du_chat
     pair = None
     try:
         pair = _pair(plant_fmu, controller_fmu)
-        step = float(job["ctrl"].get("sample_period", job.get("step", 0.004)))
+        step = float(job["ctrl"].get("sample_period", job.get("step", DEFAULT_STEP)))
         t, e, u = pair.run(job["mode"], job["plant"], job["ctrl"], stop, step, job.get("steps", ()),
                            job.get("position_output", "q_meas"))
         row.update(metrics(t, e, u, du_chatter))

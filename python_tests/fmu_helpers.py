@@ -17,7 +17,7 @@ import zipfile
 import numpy as np
 
 from cosim.fmu import (DISCARD, ERROR, FATAL, OK, STATUS_NAMES, WARNING, Archive,  # noqa: F401
-                       instantiate, unpack)
+                       declared, instantiate, unpack)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_PATH = ROOT / "dist" / "LuGreBallScrew.fmu"

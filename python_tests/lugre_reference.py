@@ -9,10 +9,14 @@ import math
 import numpy as np
 from scipy.integrate import odeint, solve_ivp
 
+# The paper's Table 1 (sigma2 = 0.05, i = 2) written out here on purpose, not read from the FMU:
+# this simulator is the independent check of the FMU, so it must not take its numbers from it
+# (test_model_description.py checks the FMU's start values against the same contract).
 PAPER = dict(J=0.246, sigma0=86.4, sigma1=4.7, sigma2=0.05, T_c=0.088, T_s=0.11,
              qdot_s=0.056, stribeck_exponent=2.0)
 
-# Case 2 of the paper: T_c, T_s, sigma0, sigma1, sigma2 doubled.
+# Case 2 of the paper: T_c, T_s, sigma0, sigma1, sigma2 doubled (written out, as PAPER, to check
+# the plant's declared StudyCase against).
 CASE2 = dict(PAPER, **{k: 2.0 * PAPER[k] for k in ("T_c", "T_s", "sigma0", "sigma1", "sigma2")})
 
 # The stick-slip torque profiles of the Model Exchange checks (test_model_exchange.py and its

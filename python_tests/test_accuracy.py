@@ -52,7 +52,7 @@ CASES = [("paper", PAPER, 1.0), ("case2", CASE2, 1.0), ("case2", CASE2, 2.0)]
 @pytest.mark.parametrize("case,params,scale", CASES, ids=["paper", "case2", "case2-torque-x2"])
 def test_paper_sets_against_radau(unzipdir, md, profile, case, params, scale):
     """Paper set and case 2, 20 s at 4 ms: max |q - q_ref| <= 1e-8 rad.
-    Case 2 with the profile as is stays in pre-sliding (|u| < 2*T_s); with the torque doubled
+    Case 2 with the profile as is stays in pre-sliding (|u| below its T_s); with the torque doubled
     it goes through stick, slip and reversals like the paper set."""
     h, n = 0.004, 5000
     u = scale * PROFILES[profile](np.arange(n) * h)

@@ -6,6 +6,7 @@ import pytest
 
 from cosim import ChangeRefused, closed_loop
 from cosim import friction_step as FS
+from cosim.fmu import declared
 from cosim.metrics import tracking_error
 
 MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR"}
@@ -178,7 +179,7 @@ def test_changes_apply_at_the_first_point_at_or_after_their_time():
 
 
 @pytest.mark.parametrize("change, said", [
-    ({"plant.T_c": 0.2}, "T_s = 0.11 must be >= T_c = 0.2"),  # alone it would exceed T_s
+    ({"plant.T_c": 0.2}, f"T_s = {declared('LuGreBallScrew').start_values()['T_s']} must be >= T_c = 0.2"),  # alone it would exceed T_s
     ({"ctrl.u_max": -1.0}, "u_max"),
     ({"ctrl.J": 0.3}, "fixed parameter"),
     ({"ctrl.computation_delay": 1}, "fixed parameter"),

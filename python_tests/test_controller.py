@@ -59,7 +59,7 @@ BAD = [("mode", 6), ("mode", -1), ("reference", 2), ("reference", -1), ("sample_
        ("sample_period", -0.004), ("c1", 0.0), ("beta", 0.0), ("u_max", 0.0), ("u_max", -3.0),
        ("rfnn_e_scale", 0.0), ("rfnn_edot_scale", 0.0), ("c2", -1.0), ("k1", -1.0), ("eta", -1.0),
        ("rfnn_lr_w", -1.0), ("rfnn_lr_m", -1.0), ("rfnn_lr_sigma", -1.0), ("rfnn_lr_r", -1.0),
-       ("sigma1", 0.0), ("sigma1", -1.0), ("J", 0.0), ("J", -0.246), ("sigma0", 0.0),
+       ("sigma1", 0.0), ("sigma1", -1.0), ("J", 0.0), ("J", -1.0), ("sigma0", 0.0),
        ("sigma2", -0.1), ("T_c", 0.0), ("T_s", 0.05), ("qdot_s", 0.0), ("stribeck_exponent", 0.0),
        ("rfnn_learning_signal", 2), ("rfnn_learning_signal", -1), ("dob_bandwidth", 0.0), ("pid_kp", -1.0),
        ("map_velocity_range", 0.0), ("map_rate", -1.0), ("map_leakage", -1.0),
@@ -117,7 +117,7 @@ def test_valid_edge_values_are_accepted(ctrl):
     """The >= 0 parameters accept 0, T_s = T_c is allowed, every mode/reference/learning signal."""
     for params in ({"c2": 0.0, "k1": 0.0, "eta": 0.0, "rfnn_lr_w": 0.0, "rfnn_lr_m": 0.0,
                     "rfnn_lr_sigma": 0.0, "rfnn_lr_r": 0.0, "sigma2": 0.0},
-                   {"T_s": 0.088}, {"mode": 0}, {"mode": 1}, {"reference": 0},
+                   {"T_s": H.declared("FrictionController").start_values()["T_c"]}, {"mode": 0}, {"mode": 1}, {"reference": 0},
                    {"rfnn_learning_signal": 1}, {"rfnn_seed": -7}, {"rfnn_seed": 2**31 - 1}):
         s = new(ctrl, params)
         try:

@@ -25,6 +25,15 @@ def test_model_identifier_is_the_file_name(fmu):
     assert (float(ex.startTime), float(ex.stopTime), float(ex.stepSize)) == (0.0, 20.0, 0.004)
 
 
+def test_the_plant_declares_case_2_of_the_paper(fmu_path):
+    """The StudyCase annotation that the Rust cases, the SSP and cosim read is the paper's case 2
+    (python_tests/lugre_reference.py, written out independently)."""
+    from lugre_reference import CASE2, PAPER
+    factors = F.study_case(fmu_path, "case2")
+    assert set(factors) == {k for k in PAPER if CASE2[k] != PAPER[k]}
+    assert {k: f * PAPER[k] for k, f in factors.items()} == {k: CASE2[k] for k in factors}
+
+
 def test_contract_variables_declared(md):
     """docs/interface.md v1 (plant): names, causality, type (extra variables are allowed)."""
     vs = H.variables(md)
@@ -41,6 +50,8 @@ def test_contract_variables_declared(md):
     assert (float(ex.startTime), float(ex.stopTime), float(ex.stepSize)) == (0.0, 20.0, 0.004)
 
 
+# The contract as the paper and docs/interface.md state it, written out here on purpose: it is
+# what the generated descriptions are checked against, so it must not be read from them.
 CTRL_CONTRACT = {
     # name: (causality, type, start or None)
     "q": ("input", "Real", 0.0), "qdot": ("input", "Real", 0.0), "q_ref": ("input", "Real", 0.0),

@@ -120,8 +120,8 @@ def test_draws_scale_the_friction_set_relative_values_and_place_the_load_step():
         for t in SP.FRICTION:
             name = t.split(".", 1)[1]
             assert d.plant[name] == d.columns[t] == pytest.approx(defaults[t] * f)
-        assert 0.8 * 0.246 <= d.plant["J"] <= 1.2 * 0.246
-        assert 0.5 * 0.056 <= d.plant["qdot_s"] <= 1.5 * 0.056
+        assert 0.8 * s.defaults["plant.J"] <= d.plant["J"] <= 1.2 * s.defaults["plant.J"]
+        assert 0.5 * s.defaults["plant.qdot_s"] <= d.plant["qdot_s"] <= 1.5 * s.defaults["plant.qdot_s"]
         assert d.plant["encoder_counts"] in (0, 40000, 100000, 1000000)
         assert 0.001 <= d.ctrl["sample_period"] <= 0.010 and d.ctrl["computation_delay"] in (0, 1)
         assert d.ctrl["velocity_source"] in (0, 2)
