@@ -19,6 +19,11 @@ mod lugre_ball_screw;
 #[path = "src/models/friction_controller/variables.rs"]
 mod friction_controller;
 
+/// The models' declarations where the library has them (one names the other's rows).
+mod models {
+    pub(crate) use super::lugre_ball_screw;
+}
+
 #[path = "build_script/description_parts.rs"]
 mod description_parts;
 

@@ -92,6 +92,13 @@ impl Variable {
         self.start = Some(start);
         self
     }
+    /// The unit and start value of variable `vr` of `table` (another model's declaration): the
+    /// same quantity, declared once.
+    pub const fn unit_and_start_of(mut self, table: &'static [Variable], vr: u32) -> Self {
+        self.unit = table[vr as usize].unit;
+        self.start = table[vr as usize].start;
+        self
+    }
     pub const fn description(mut self, description: &'static str) -> Self {
         self.description = description;
         self

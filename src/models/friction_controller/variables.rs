@@ -1,9 +1,11 @@
 //! FrictionController variables: the public contract of `docs/interface.md`, declared once.
 //! `build.rs` includes this file to render modelDescription.xml.
 
+use crate::models::lugre_ball_screw as plant;
 use crate::variables::{ModelInfo, STUDY_EXPERIMENT};
 
-// The rows name each other through `vr`, which the declaration below generates.
+// The rows name each other through `vr`, which the declaration below generates. The nominal model
+// (J and the LuGre parameters) starts at the plant's declared values: the paper's plant.
 
 /// Every input: the law is evaluated from the measurement and the reference at a sample instant.
 const ALL_INPUTS: &[u32] = &[vr::q, vr::qdot, vr::q_ref, vr::qdot_ref, vr::qddot_ref];
@@ -55,21 +57,21 @@ crate::declare_variables! {
         .description("0 = external inputs q_ref, qdot_ref, qddot_ref; 1 = paper profile 0.2*(1-exp(-2*pi*0.3*t))*sin(2*pi*0.05*t)");
     sample_period: Real, Parameter, Fixed -> law.sample_period => .unit("s").start(STUDY_EXPERIMENT.step_size)
         .description("Controller sampling period (> 0)");
-    J: Real, Parameter, Fixed -> law.nominal.inertia => .unit("kg.m2").start(0.246)
+    J: Real, Parameter, Fixed -> law.nominal.inertia => .unit_and_start_of(plant::VARIABLES, plant::vr::J)
         .description("Nominal inertia used by the controller (> 0)");
-    sigma0: Real, Parameter, Fixed -> law.nominal.friction.stiffness => .unit("N.m/rad").start(86.4)
+    sigma0: Real, Parameter, Fixed -> law.nominal.friction.stiffness => .unit_and_start_of(plant::VARIABLES, plant::vr::sigma0)
         .description("Nominal bristle stiffness (> 0)");
-    sigma1: Real, Parameter, Fixed -> law.nominal.friction.damping => .unit("N.m.s/rad").start(4.7)
+    sigma1: Real, Parameter, Fixed -> law.nominal.friction.damping => .unit_and_start_of(plant::VARIABLES, plant::vr::sigma1)
         .description("Nominal bristle damping (> 0: the observer divides by it)");
-    sigma2: Real, Parameter, Fixed -> law.nominal.friction.viscous => .unit("N.m.s/rad").start(0.05)
+    sigma2: Real, Parameter, Fixed -> law.nominal.friction.viscous => .unit_and_start_of(plant::VARIABLES, plant::vr::sigma2)
         .description("Nominal viscous friction (>= 0)");
-    T_c: Real, Parameter, Fixed -> law.nominal.friction.coulomb => .unit("N.m").start(0.088)
+    T_c: Real, Parameter, Fixed -> law.nominal.friction.coulomb => .unit_and_start_of(plant::VARIABLES, plant::vr::T_c)
         .description("Nominal Coulomb friction (0 < T_c <= T_s)");
-    T_s: Real, Parameter, Fixed -> law.nominal.friction.stiction => .unit("N.m").start(0.11)
+    T_s: Real, Parameter, Fixed -> law.nominal.friction.stiction => .unit_and_start_of(plant::VARIABLES, plant::vr::T_s)
         .description("Nominal stiction level (>= T_c)");
-    qdot_s: Real, Parameter, Fixed -> law.nominal.friction.stribeck_velocity => .unit("rad/s").start(0.056)
+    qdot_s: Real, Parameter, Fixed -> law.nominal.friction.stribeck_velocity => .unit_and_start_of(plant::VARIABLES, plant::vr::qdot_s)
         .description("Nominal Stribeck velocity (> 0)");
-    stribeck_exponent: Real, Parameter, Fixed -> law.nominal.friction.stribeck_exponent => .unit("1").start(2.0)
+    stribeck_exponent: Real, Parameter, Fixed -> law.nominal.friction.stribeck_exponent => .unit_and_start_of(plant::VARIABLES, plant::vr::stribeck_exponent)
         .description("Nominal exponent i of eq. 4 (> 0)");
     c1: Real, Parameter, Tunable -> law.c1 => .unit("1/s").start(2.0)
         .description("Sliding surface gain (> 0)");

@@ -2,7 +2,7 @@
 
 mod variables;
 
-pub use variables::{Var, CASE2, INERT_INFO, INFO, START_VALUES, VARIABLES};
+pub use variables::{vr, Var, CASE2, INERT_INFO, INFO, START_VALUES, VARIABLES};
 
 use crate::integrate::dopri5_ros4::Dopri5Ros4;
 use crate::integrate::{IntegrationError, StepMemory};
