@@ -208,8 +208,8 @@ pub fn write_log_categories_and_experiment(w: &mut XmlWriter, info: &ModelInfo) 
 /// The tool name of our vendor annotations.
 pub const ANNOTATION_TOOL: &str = "frictionfmu";
 
-/// The `StudyCase` elements of the vendor annotation (FMI 2.0 `VendorAnnotations/Tool`, FMI 3.0
-/// `Annotations/Annotation`): `<StudyCase name="case2" factor="2" parameters="T_c T_s ..."/>`.
+/// The `StudyCase` elements of the FMI 2.0 vendor annotation (`VendorAnnotations/Tool`):
+/// `<StudyCase name="case2" factor="2" parameters="T_c T_s ..."/>`.
 pub fn write_study_cases(w: &mut XmlWriter, info: &ModelInfo) -> std::io::Result<()> {
     for case in info.study_cases {
         let factor = case.factor.to_string();

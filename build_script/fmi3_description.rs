@@ -98,14 +98,8 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
                 }
                 Ok(())
             })?;
-            if !info.study_cases.is_empty() {
-                w.create_element("Annotations").write_inner_content(|w| {
-                    w.create_element("Annotation")
-                        .with_attribute(("type", ANNOTATION_TOOL))
-                        .write_inner_content(|w| write_study_cases(w, info))?;
-                    Ok(())
-                })?;
-            }
+            // No StudyCase annotation here: the fmi crate 0.8 (an FMI 3.0 importer) refuses elements
+            // inside <Annotation>; the FMI 2.0 description of the same declaration carries it.
             Ok(())
         })?;
     Ok(finish_document(w))

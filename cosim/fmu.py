@@ -79,14 +79,18 @@ def declared_units(model: str) -> dict:
 
 
 def study_case(fmu, name: str) -> dict:
-    """{parameter: factor} of the parameter set `name` ("case2") that the FMU's description
-    declares in its vendor annotation (`<StudyCase name=... factor=... parameters=...>`)."""
+    """{parameter: factor} of the parameter set `name` ("case2") that the FMU's FMI 2.0 description
+    declares in its vendor annotation (`<StudyCase name=... factor=... parameters=...>`). An FMI
+    3.0 FMU's description has none (an importer, the fmi crate, refuses annotation elements): the
+    committed FMI 2.0 description of the same model, from the same declaration, answers."""
     archive = unpack(fmu)
-    path = Path(archive.path) if archive.path and archive.path.endswith(".xml") else Path(archive.unzipdir) / "modelDescription.xml"
-    for case in ET.parse(path).getroot().iter("StudyCase"):
-        if case.get("name") == name:
-            return {parameter: float(case.get("factor")) for parameter in case.get("parameters").split()}
-    raise KeyError(f"{path} declares no study case {name!r}")
+    own = Path(archive.path) if archive.path and archive.path.endswith(".xml") else Path(archive.unzipdir) / "modelDescription.xml"
+    paths = [own] if archive.fmi_version == 2 else [DESCRIPTIONS / f"{archive.md.modelName}.xml"]
+    for path in paths:
+        for case in ET.parse(path).getroot().iter("StudyCase"):
+            if case.get("name") == name:
+                return {parameter: float(case.get("factor")) for parameter in case.get("parameters").split()}
+    raise KeyError(f"{paths[0]} declares no study case {name!r}")
 
 
 # The default experiment's communication step: the controller's sample period.

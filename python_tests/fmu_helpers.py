@@ -17,7 +17,7 @@ import zipfile
 import numpy as np
 
 from cosim.fmu import (DISCARD, ERROR, FATAL, OK, STATUS_NAMES, WARNING, Archive,  # noqa: F401
-                       declared, instantiate, unpack)
+                       DEFAULT_STEP, declared, instantiate, unpack)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_PATH = ROOT / "dist" / "LuGreBallScrew.fmu"
@@ -161,7 +161,7 @@ def fmu3(name):
     return unpack(fmu3_path(name))
 
 
-def closed_loop_fmi3(stop=40.0, step=0.004, mode=2, controller_values=None):
+def closed_loop_fmi3(stop=40.0, step=DEFAULT_STEP, mode=2, controller_values=None):
     """cosim.closed_loop(scheme="gauss-seidel") over FMI 3.0: at t_k read the plant's outputs,
     set q, qdot on the controller, read its outputs, set u on the plant, step both.
     Returns the same keys ("time", "plant.q", ..., "ctrl.u", ...)."""

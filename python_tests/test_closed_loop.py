@@ -6,11 +6,11 @@ import pytest
 
 from cosim import ChangeRefused, closed_loop
 from cosim import friction_step as FS
-from cosim.fmu import declared
+from cosim.fmu import DEFAULT_STEP, declared
 from cosim.metrics import tracking_error
 
 MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR"}
-STOP, STEP = 40.0, 0.004
+STOP, STEP = 40.0, DEFAULT_STEP
 
 
 def rms(x):

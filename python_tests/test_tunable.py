@@ -22,7 +22,7 @@ TUNABLE = {
                            "rfnn_lr_r"},
     "LuGreBallScrew": {"T_c", "T_s", "sigma0", "sigma1", "sigma2", "qdot_s", "stribeck_exponent"},
 }
-H_STEP = 0.004
+H_STEP = H.DEFAULT_STEP
 N, K = 60, 30  # steps per run; the step at which a parameter is tuned
 
 

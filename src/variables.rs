@@ -150,7 +150,7 @@ pub struct Experiment {
 /// FrictionController's `sample_period` starts at this step).
 pub const STUDY_EXPERIMENT: Experiment = Experiment { start_time: 0.0, stop_time: 20.0, step_size: 0.004 };
 
-/// A set of parameter values the FMU's description names (its vendor annotation `StudyCase`):
+/// A set of parameter values the FMU's FMI 2.0 description names (its vendor annotation `StudyCase`):
 /// `parameters` (value references) at `factor` times their start values; case 2 of the paper.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StudyCase {

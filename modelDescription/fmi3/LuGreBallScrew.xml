@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="LuGreBallScrew" instantiationToken="{28dcc251-d959-f195-da95-1b0f2ce449be}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="LuGreBallScrew" instantiationToken="{4355c230-35e5-41d3-ac64-3ff823aa5237}" description="Ball-screw servo shaft with LuGre dynamic friction (eqs. 1-5 of the paper)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat">
   <ModelExchange modelIdentifier="LuGreBallScrew" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" providesPerElementDependencies="true" needsCompletedIntegratorStep="false" providesEvaluateDiscreteStates="false"/>
   <CoSimulation modelIdentifier="LuGreBallScrew" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="true" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
@@ -80,9 +80,4 @@
     <InitialUnknown valueReference="20" dependencies="0 1 7 8 9 10 11 12 13 14 16 17"/>
     <InitialUnknown valueReference="21" dependencies="11 12 13 14 16 17"/>
   </ModelStructure>
-  <Annotations>
-    <Annotation type="frictionfmu">
-      <StudyCase name="case2" factor="2" parameters="T_c T_s sigma0 sigma1 sigma2"/>
-    </Annotation>
-  </Annotations>
 </fmiModelDescription>
