@@ -22,30 +22,20 @@ crate::declare_variables! {
         .description("LuGre friction torque sigma0*z + sigma1*zdot (eq. 5; viscous part excluded)");
     q_meas: Real, Output, Continuous => .unit("rad").depends_on(&[vr::q]).initial_depends_on(&[vr::q0, vr::encoder_counts])
         .description("Encoder reading: q quantised to 2*pi/encoder_counts; equals q when encoder_counts = 0");
-    J: Real, Parameter, Fixed -> shaft.inertia => .unit("kg.m2").start(0.246)
-        .description("Inertia of the shaft (> 0)");
-    sigma0: Real, Parameter, Tunable -> shaft.friction.stiffness => .unit("N.m/rad").start(86.4)
-        .description("Bristle stiffness (> 0)");
-    sigma1: Real, Parameter, Tunable -> shaft.friction.damping => .unit("N.m.s/rad").start(4.7)
-        .description("Bristle damping (>= 0)");
+    J: Real, Parameter, Fixed -> shaft.inertia => .unit("kg.m2").start(0.246) .description("Inertia of the shaft (> 0)");
+    sigma0: Real, Parameter, Tunable -> shaft.friction.stiffness => .unit("N.m/rad").start(86.4) .description("Bristle stiffness (> 0)");
+    sigma1: Real, Parameter, Tunable -> shaft.friction.damping => .unit("N.m.s/rad").start(4.7) .description("Bristle damping (>= 0)");
     sigma2: Real, Parameter, Tunable -> shaft.friction.viscous => .unit("N.m.s/rad").start(0.05)
         .description("Viscous friction (>= 0; not in the paper's Table 1)");
-    T_c: Real, Parameter, Tunable -> shaft.friction.coulomb => .unit("N.m").start(0.088)
-        .description("Coulomb friction (0 < T_c <= T_s)");
-    T_s: Real, Parameter, Tunable -> shaft.friction.stiction => .unit("N.m").start(0.11)
-        .description("Stiction level (>= T_c)");
-    qdot_s: Real, Parameter, Tunable -> shaft.friction.stribeck_velocity => .unit("rad/s").start(0.056)
-        .description("Stribeck velocity (> 0)");
+    T_c: Real, Parameter, Tunable -> shaft.friction.coulomb => .unit("N.m").start(0.088) .description("Coulomb friction (0 < T_c <= T_s)");
+    T_s: Real, Parameter, Tunable -> shaft.friction.stiction => .unit("N.m").start(0.11) .description("Stiction level (>= T_c)");
+    qdot_s: Real, Parameter, Tunable -> shaft.friction.stribeck_velocity => .unit("rad/s").start(0.056) .description("Stribeck velocity (> 0)");
     stribeck_exponent: Real, Parameter, Tunable -> shaft.friction.stribeck_exponent => .unit("1").start(2.0)
         .description("Exponent i of eq. 4 (> 0)");
-    q0: Real, Parameter, Fixed -> initial.position => .unit("rad").start(0.0)
-        .description("Initial position");
-    qdot0: Real, Parameter, Fixed -> initial.velocity => .unit("rad/s").start(0.0)
-        .description("Initial velocity");
-    z0: Real, Parameter, Fixed -> initial.bristle_deflection => .unit("rad").start(0.0)
-        .description("Initial bristle deflection");
-    encoder_counts: Integer, Parameter, Fixed -> encoder_counts => .start(0.0)
-        .description("Encoder counts per revolution, 0 = ideal sensor (>= 0)");
+    q0: Real, Parameter, Fixed -> initial.position => .unit("rad").start(0.0) .description("Initial position");
+    qdot0: Real, Parameter, Fixed -> initial.velocity => .unit("rad/s").start(0.0) .description("Initial velocity");
+    z0: Real, Parameter, Fixed -> initial.bristle_deflection => .unit("rad").start(0.0) .description("Initial bristle deflection");
+    encoder_counts: Integer, Parameter, Fixed -> encoder_counts => .start(0.0) .description("Encoder counts per revolution, 0 = ideal sensor (>= 0)");
     integrator_tolerance: Real, Parameter, Fixed -> integrator_tolerance => .unit("1").start(1e-10)
         .description("Local error tolerance of the adaptive integrator (Dormand-Prince 5(4), switching to the L-stable Rosenbrock ROS4 where the bristles are stiff), relative to the state scale (0 < tol <= 1e-3); not in the contract v1");
     // Appended after the contract's variables, so that their value references stay as they were.
