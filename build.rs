@@ -6,11 +6,23 @@
 #[path = "src/variables.rs"]
 mod variables;
 
+/// The typed-parameter bindings of the declarations are the library's (src/parameters.rs); the
+/// descriptions need none of them.
+#[macro_export]
+macro_rules! bind_parameters {
+    ($($ignored:tt)*) => {};
+}
+
 #[path = "src/models/lugre_ball_screw/variables.rs"]
 mod lugre_ball_screw;
 
 #[path = "src/models/friction_controller/variables.rs"]
 mod friction_controller;
+
+/// The models' declarations where the library has them (one names the other's rows).
+mod models {
+    pub(crate) use super::lugre_ball_screw;
+}
 
 #[path = "build_script/description_parts.rs"]
 mod description_parts;

@@ -55,7 +55,7 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
             ];
             w.create_element("CoSimulation").with_attributes(shared("false").into_iter().chain(flags)).write_empty()?;
             write_units(w, info, &["s"])?;
-            write_log_categories_and_experiment(w)?;
+            write_log_categories_and_experiment(w, info)?;
             let time_vr = time_value_reference(info).to_string();
             // Section 2.4.8 and `derivative`: variables are referred to by value reference.
             let vr_of = |vr: u32| vr;
@@ -98,6 +98,8 @@ fn write_description(info: &ModelInfo, token: &str) -> std::io::Result<String> {
                 }
                 Ok(())
             })?;
+            // No StudyCase annotation here: the fmi crate 0.8 (an FMI 3.0 importer) refuses elements
+            // inside <Annotation>; the FMI 2.0 description of the same declaration carries it.
             Ok(())
         })?;
     Ok(finish_document(w))
