@@ -171,7 +171,7 @@ mod tests {
     fn an_alternating_disturbance_is_not_amplified() {
         // d measured as +-1 on alternate samples (the Nyquist rate): the estimate stays within
         // +-1, where the linear 2*d_k-1 - d_k-2 would give +-3.
-        let mut p = ShaftPredictor::new(&BallScrew::PAPER, 0.004);
+        let mut p = ShaftPredictor::new(&BallScrew::paper(), 0.004);
         p.measured = 3;
         for k in 0..6 {
             let d = if k % 2 == 0 { 1.0 } else { -1.0 };
