@@ -4,7 +4,7 @@
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi3::import::Fmi3Import;
 use fmi::traits::FmiImport;
-use std::io::{Cursor, Read, Write};
+use std::io::{Cursor, Read};
 use std::path::Path;
 
 /// How the master sets and reads a variable.
@@ -98,43 +98,49 @@ fn without_attribute(xml: &str, field: &str) -> String {
     out
 }
 
-/// The archive's bytes with another modelDescription.xml (binaries unchanged).
-fn with_description(bytes: &[u8], xml: &str) -> Result<Vec<u8>, String> {
-    let mut zip = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| e.to_string())?;
-    let mut copy = zip::ZipWriter::new(Cursor::new(Vec::new()));
-    let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+/// The import of an archive extracted in part: every entry but the binaries of other
+/// platforms (three platforms' binaries are most of our archives' bytes, and inflating them was
+/// half of a short batch's instructions). The description is `xml` (that of the archive, or a
+/// patched copy, see `import3`). Entry names that would leave the folder are refused.
+fn import<Imp: FmiImport>(bytes: &[u8], xml: &str) -> Result<Imp, String> {
+    let dir = tempfile::Builder::new().prefix("fmi-rs").tempdir().map_err(|e| format!("cannot make a folder to extract into: {e}"))?;
+    let import = Imp::new(dir, xml).map_err(|e| e.to_string())?;
+    // binaries/<this platform>/ (the crate's own choice of folder; any identifier names it).
+    let host = import.shared_lib_path("x").ok().and_then(|p| p.parent().map(|f| format!("{}/", f.to_string_lossy())));
+    let mut zip = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| format!("not an FMU archive (zip): {e}"))?;
+    let root = import.archive_path().to_path_buf();
     for i in 0..zip.len() {
-        let mut entry = zip.by_index(i).map_err(|e| e.to_string())?;
-        let name = entry.name().to_string();
-        if name.ends_with('/') {
-            copy.add_directory(name, options).map_err(|e| e.to_string())?;
+        let mut entry = zip.by_index(i).map_err(|e| format!("archive entry {i}: {e}"))?;
+        let name = entry.name().replace('\\', "/");
+        let elsewhere = name.starts_with("binaries/") && host.as_ref().is_some_and(|h| !name.starts_with(h.as_str()));
+        if elsewhere {
             continue;
         }
-        let mut data = Vec::new();
-        entry.read_to_end(&mut data).map_err(|e| e.to_string())?;
-        if name == "modelDescription.xml" {
-            data = xml.as_bytes().to_vec();
+        let relative = entry.enclosed_name().ok_or_else(|| format!("archive entry {name:?} would be extracted outside the FMU's folder"))?;
+        let target = root.join(relative);
+        if entry.is_dir() {
+            std::fs::create_dir_all(&target).map_err(|e| format!("{}: {e}", target.display()))?;
+            continue;
         }
-        copy.start_file(name, options).map_err(|e| e.to_string())?;
-        copy.write_all(&data).map_err(|e| e.to_string())?;
+        if let Some(parent) = target.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+        }
+        let mut file = std::fs::File::create(&target).map_err(|e| format!("{}: {e}", target.display()))?;
+        std::io::copy(&mut entry, &mut file).map_err(|e| format!("extracting {name}: {e}"))?;
     }
-    Ok(copy.finish().map_err(|e| e.to_string())?.into_inner())
+    Ok(import)
 }
 
 /// Imports an FMI 3.0 archive; for the crate's unknown-attribute limitation (see
-/// `unknown_field`) an in-memory copy whose description lacks those attributes, which only
-/// describe units and scaling, never values.
+/// `unknown_field`) with a description that lacks those attributes, which only describe units
+/// and scaling, never values.
 fn import3(bytes: &[u8], xml: &str) -> Result<Fmi3Import, String> {
+    use fmi::schema::traits::FmiModelDescription;
     let mut xml = xml.to_string();
     let mut dropped = Vec::new();
     loop {
-        let result = if dropped.is_empty() {
-            fmi::import::new::<_, Fmi3Import>(Cursor::new(bytes))
-        } else {
-            fmi::import::new::<_, Fmi3Import>(Cursor::new(with_description(bytes, &xml)?))
-        };
-        match result {
-            Ok(import) => return Ok(import),
+        match fmi::fmi3::schema::Fmi3ModelDescription::deserialize(&xml) {
+            Ok(_) => return import(bytes, &xml),
             Err(e) => {
                 let text = e.to_string();
                 match unknown_field(&text) {
@@ -166,7 +172,7 @@ pub fn open(path: &Path) -> Result<Archive, String> {
         if !xml.contains("<CoSimulation") {
             return Err(format!("{model_name} (FMI {version}) has no Co-Simulation interface"));
         }
-        let import: Fmi2Import = fmi::import::new(Cursor::new(&bytes)).map_err(|e| e.to_string())?;
+        let import: Fmi2Import = import(&bytes, &xml)?;
         use fmi::fmi2::schema::{Causality as C, ScalarVariableElement as E};
         let variables = import
             .model_description()
