@@ -5,8 +5,11 @@ from a backward difference of it (velocity_source = 1) or from its model-based o
 
 The quantisation floor: a loop with integral action drives the *measured* error
 q_d - q_meas to zero mean, and q - q_meas is the position within the count, in [0, res) and
-about uniform along the trajectory; so the true error keeps a mean of -res/2 and
-RMS(q_d - q) >= res/2 even for a loop that is otherwise perfect (tests/sensing.rs).
+about uniform along the trajectory; so a controller that takes the reading as the position
+keeps a mean error of -res/2 and RMS(q_d - q) >= res/2 even if otherwise perfect
+(tests/sensing.rs). The controller here is told the encoder (its q_encoder_counts = the
+plant's encoder_counts): it takes the middle of the count (src/control/encoder.rs), which removes that mean;
+the floor res/2 = pi/counts stays the column the ratios are taken to (issue 18's unit).
 
 Also the paper's RFNN where it does learn: case 2 without U_hat (eta = 0), its inputs
 normalised to the errors reached and premise learning rates of 1e4/s (tests/rfnn_learning.rs),
@@ -48,7 +51,8 @@ def run_sensing(case: int, mode: int, counts: int, source: int, stop: float = 40
                 controller_values: dict | None = None) -> S.Run:
     """One loop on plant.q_meas with encoder_counts and velocity_source."""
     return S.run_scenario(mode, case, stop=stop, step=step, plant_values={"encoder_counts": counts},
-                          controller_values={"velocity_source": source, **(controller_values or {})},
+                          controller_values={"velocity_source": source, "q_encoder_counts": counts,
+                                             **(controller_values or {})},
                           position_output="q_meas")
 
 
@@ -63,8 +67,9 @@ def sensing_row(case, mode, counts, source, run: S.Run) -> dict:
 def sensing_markdown(rows: list[dict], stop: float) -> str:
     intro = (f"Sensing: the loop closed on plant.q_meas (encoder_counts per revolution; 0 = ideal), 0-{stop:g} s, "
              f"Gauss-Seidel, computation_delay 0; velocity from the difference of q_meas (velocity_source 1) or "
-             f"the observer (2). e = q_d - q of the plant. floor = res/2 = pi/counts, the least RMS e of a loop "
-             f"on q_meas; ratio = RMS e / floor. max abs(du) after 1 s: above about 0.05 N.m the torque "
+             f"the observer (2); the controller is told the encoder (q_encoder_counts) and takes the middle of the count. "
+             f"e = q_d - q of the plant. floor = res/2 = pi/counts, the least RMS e of a loop that takes the reading "
+             f"as the position; ratio = RMS e / floor. max abs(du) after 1 s: above about 0.05 N.m the torque "
              f"carries the quantisation noise, near 6 N.m it chatters.")
     rows_text = [[str(r["case"]), ALL_MODES[r["mode"]], str(r["counts"]), SOURCE_TEXT[r["source"]],
                   f"{r['rms_e']:.3e}", f"{r['rms_e_last']:.3e}", f"{r['floor']:.3e}",

@@ -8,7 +8,8 @@ A spec is a JSON object (docs/robustness.md has the format and the default in fu
         {"name": "friction_scale", "dist": "uniform", "low": 0.5, "high": 3.0,
          "scales": ["plant.T_c", "plant.T_s", "plant.sigma0", "plant.sigma1", "plant.sigma2"]},
         {"name": "plant.J", "dist": "uniform", "low": 0.8, "high": 1.2, "relative": true},
-        {"name": "plant.encoder_counts", "dist": "choice", "values": [0, 40000, 100000, 1000000]},
+        {"name": "plant.encoder_counts", "dist": "choice", "values": [0, 40000, 100000, 1000000],
+         "copies": ["ctrl.q_encoder_counts"]},
         {"name": "plant.T_load", "dist": "uniform", "low": -0.3, "high": 0.3, "step_at": "load_time"},
         {"name": "load_time", "dist": "uniform", "low": 0.25, "high": 0.75, "fraction_of_stop": true},
         ...
@@ -19,7 +20,9 @@ A spec is a JSON object (docs/robustness.md has the format and the default in fu
     }
 
 A dimension named `plant.NAME` or `ctrl.NAME` sets that variable (the drawn value, or with
-`"relative": true` the drawn value times the FMU's default). A dimension with a bare name is
+`"relative": true` the drawn value times the FMU's default), and with `"copies": [targets]`
+each of those parameters to the same value (the encoder the controller is told of is the
+plant's). A dimension with a bare name is
 a factor: with `"scales": [targets]` each target is set to its default times the factor;
 with `"fraction_of_stop": true` its value is a time, the drawn fraction times --stop. A
 dimension on a plant *input* (plant.T_load) with `"step_at": FACTOR` is a step of that input
@@ -66,8 +69,10 @@ DEFAULT_SPEC = {
         {"name": "plant.stribeck_exponent", "dist": "uniform", "low": 1.0, "high": 2.0,
          "doc": "exponent i of eq. 4 (the paper: 2)"},
         {"name": "plant.encoder_counts", "dist": "choice", "values": [0, 40000, 100000, 1000000],
-         "doc": "counts per revolution, 0 = ideal sensor; the loop is closed on q_meas, so RMS e cannot go "
-                "below pi/counts (7.9e-5 rad at 40000)"},
+         "copies": ["ctrl.q_encoder_counts"],
+         "doc": "counts per revolution, 0 = ideal sensor; the loop is closed on q_meas, and the controller is "
+                "told the encoder (ctrl.q_encoder_counts, the same value): it takes the middle of the count, "
+                "which leaves an RMS e of about res/sqrt(12) (4.5e-5 rad at 40000) instead of res/2"},
         {"name": "ctrl.sample_period", "dist": "uniform", "low": 0.001, "high": 0.010,
          "doc": "controller sample period, s; the communication step of the run is the same"},
         {"name": "ctrl.velocity_source", "dist": "choice", "values": [0, 2],
@@ -88,7 +93,8 @@ DEFAULT_SPEC = {
 
 DISTRIBUTIONS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "integer": ("low", "high"),
                  "choice": ("values",)}
-DIMENSION_KEYS = {"name", "dist", "low", "high", "values", "relative", "scales", "step_at", "fraction_of_stop", "doc"}
+DIMENSION_KEYS = {"name", "dist", "low", "high", "values", "relative", "scales", "copies", "step_at", "fraction_of_stop",
+                  "doc"}
 # Driven by the closed loop, or chosen by --modes: never drawn.
 LOOP_DRIVEN = {"plant.u", "ctrl.q", "ctrl.qdot", "ctrl.mode"}
 POSITION_OUTPUTS = ("q", "q_meas")
@@ -126,6 +132,7 @@ class Dimension:
     args: dict
     relative: bool = False
     scales: list = field(default_factory=list)
+    copies: list = field(default_factory=list)
     step_at: str | None = None
     fraction_of_stop: bool = False
     integer: bool = False
@@ -240,6 +247,7 @@ def check_spec(raw: dict, plant_fmu, controller_fmu) -> Spec:
                 args = {"low": int(lo), "high": int(hi)}
         integer = dist == "integer" or (dist == "choice" and all(isinstance(v, int) for v in args["values"]))
         d = Dimension(name, dist, args, relative=bool(e.get("relative", False)), scales=list(e.get("scales", [])),
+                      copies=list(e.get("copies", [])),
                       step_at=e.get("step_at"), fraction_of_stop=bool(e.get("fraction_of_stop", False)),
                       integer=integer)
         q = _qualified(name)
@@ -253,6 +261,11 @@ def check_spec(raw: dict, plant_fmu, controller_fmu) -> Spec:
                 raise SpecError(f"{where}: {name} is an input: give 'step_at' (a factor holding the step time)")
             if var.type == "Integer" and not integer:
                 raise SpecError(f"{where}: {name} is an Integer: use dist integer or choice of whole numbers")
+            for t in d.copies:
+                copy = target_var(f"{where} copies", t)
+                if d.step_at is not None or copy.type != var.type:
+                    raise SpecError(f"{where}: copies {t} must be a parameter of the same type ({var.type}) "
+                                    "as the drawn one, and the dimension not a step")
             if d.relative:
                 if var.start is None:
                     raise SpecError(f"{where}: relative, but {name} has no default")
@@ -262,8 +275,8 @@ def check_spec(raw: dict, plant_fmu, controller_fmu) -> Spec:
         else:
             if "." in name:
                 raise SpecError(f"{where}: {name!r}: a target is plant.NAME or ctrl.NAME; a factor has no dot")
-            if d.relative or d.step_at:
-                raise SpecError(f"{where}: 'relative' and 'step_at' are for targets (plant.NAME, ctrl.NAME)")
+            if d.relative or d.step_at or d.copies:
+                raise SpecError(f"{where}: 'relative', 'step_at' and 'copies' are for targets (plant.NAME, ctrl.NAME)")
             for t in d.scales:
                 var = target_var(f"{where} scales", t)
                 if var.type != "Real" or var.start is None:
@@ -271,7 +284,8 @@ def check_spec(raw: dict, plant_fmu, controller_fmu) -> Spec:
                 defaults[t] = float(var.start)
         dims.append(d)
     by_name = {d.name: d for d in dims}
-    targets = [d.name for d in dims if _qualified(d.name)] + [t for d in dims for t in d.scales]
+    targets = ([d.name for d in dims if _qualified(d.name)] + [t for d in dims for t in d.scales]
+               + [t for d in dims for t in d.copies])
     dup = sorted({t for t in targets if targets.count(t) > 1})
     if dup:
         raise SpecError(f"set by more than one dimension: {', '.join(dup)}")
@@ -347,6 +361,8 @@ def draws(spec: Spec, runs: int, seed: int, stop: float) -> list[Draw]:
                 continue
             if _qualified(d.name):
                 values[d.name] = v
+            for t in d.copies:
+                values[t] = v
             for t in d.scales:
                 cols[t] = values[t] = spec.defaults[t] * v
         for d in spec.dimensions:

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{f60369f0-e168-dd3f-336d-b9657269c325}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FrictionController" guid="{ad9631c7-5908-4c90-3556-71c5247c24dd}" description="Sliding-mode friction compensation with a robust friction state observer, RFNN estimator and adaptive error estimator (SMC, SOB, SOB+RFNR)" generationTool="frictionfmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FrictionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -240,7 +240,7 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 49 -->
-    <ScalarVariable name="velocity_source" valueReference="48" causality="parameter" variability="fixed" initial="exact" description="Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the LuGre friction estimate T_z_hat (modes 1, 2, 5; clamped to +-2*T_s), corrected by the q input. With 1 and 2 the qdot input is ignored">
+    <ScalarVariable name="velocity_source" valueReference="48" causality="parameter" variability="fixed" initial="exact" description="Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the LuGre friction estimate T_z_hat (modes 1, 2, 5) plus the RFNN&apos;s T_d_hat (mode 2), each clamped to +-2*T_s, corrected by the q input. With 1 and 2 the qdot input is ignored">
       <Integer min="0" max="2" start="0"/>
     </ScalarVariable>
     <!-- index 50 -->
@@ -252,11 +252,15 @@
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- index 52 -->
-    <ScalarVariable name="bandwidth_cap" valueReference="51" causality="parameter" variability="fixed" initial="exact" description="1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer&apos;s Phi*s coupling capped at 0.8/sample_period, and with velocity_source = 2 the adaptation kept below 0.9x the velocity observer&apos;s bandwidth (no change at the paper&apos;s 4 ms); 0 = the gains exactly as given; contract v3">
-      <Integer min="0" max="1" start="1"/>
+    <ScalarVariable name="q_encoder_counts" valueReference="51" causality="parameter" variability="fixed" initial="exact" description="Counts per revolution of the encoder whose reading is the q input, a counter that truncates (q = N*2*pi/q_encoder_counts for a shaft within count N, as the plant&apos;s q_meas with its encoder_counts): the controller uses the middle of the count, q + pi/q_encoder_counts, which removes the reading&apos;s mean error of half a count; 0 = the q input is used as it is; contract v3">
+      <Integer min="0" start="0"/>
     </ScalarVariable>
     <!-- index 53 -->
-    <ScalarVariable name="input_timing" valueReference="52" causality="parameter" variability="fixed" initial="exact" description="0 = the inputs set before doStep(t, h) are the values at t (the standard); 1 = they are the plant&apos;s values at t + h (a master that steps the plant first and passes its end-of-step outputs): the sample of that doStep&apos;s end is taken from them and its u serves [t + h, t + 2h); the inputs at the start time are those set before the first doStep; contract v3">
+    <ScalarVariable name="bandwidth_cap" valueReference="52" causality="parameter" variability="fixed" initial="exact" description="1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer&apos;s Phi*s coupling capped at 0.8/sample_period, and with velocity_source = 2 the adaptation kept below 0.9x the velocity observer&apos;s bandwidth (no change at the paper&apos;s 4 ms); 0 = the gains exactly as given; contract v3">
+      <Integer min="0" max="1" start="1"/>
+    </ScalarVariable>
+    <!-- index 54 -->
+    <ScalarVariable name="input_timing" valueReference="53" causality="parameter" variability="fixed" initial="exact" description="0 = the inputs set before doStep(t, h) are the values at t (the standard); 1 = they are the plant&apos;s values at t + h (a master that steps the plant first and passes its end-of-step outputs): the sample of that doStep&apos;s end is taken from them and its u serves [t + h, t + 2h); the inputs at the start time are those set before the first doStep; contract v3">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
   </ModelVariables>

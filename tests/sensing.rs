@@ -10,8 +10,10 @@
 //! uniform along a moving trajectory, the true error then has mean -E[delta] = -res/2: even a
 //! loop that follows q_d + res/2 perfectly smoothly keeps RMS(q_d - q) = res/2 (7.85e-5 rad at
 //! 40,000 counts), and one whose error also wanders within the count uniformly reaches
-//! res/sqrt(3). Only a controller told the encoder's floor convention could remove the bias.
-//! So res/2 is the floor, and the target is 2x of it.
+//! res/sqrt(3). So res/2 is the floor of a controller that takes the reading as the position
+//! (`q_encoder_counts = 0`, the default of these tables), and the target is 2x of it. A controller
+//! told the encoder (`q_encoder_counts`, src/control/encoder.rs) takes the middle of the count and
+//! goes below it: [`told_encoder_meets_the_issue_18_targets`].
 
 mod common;
 
@@ -166,5 +168,29 @@ fn the_computation_delay_works_with_the_observer() {
             undelayed.rms_e(0.0), delayed.rms_e(0.0), delayed.max_du(1.0)
         );
         assert!(delayed.rms_e(0.0) < 1.5 * undelayed.rms_e(0.0));
+    }
+}
+
+/// Issue 18's sensing accuracy targets, with the controller told the encoder (q_encoder_counts,
+/// the middle of the count) and its velocity observer (velocity_source = 2): RMS e <= 1.15x
+/// pi/counts at 40,000 counts for SOB and SOB+map in case 1 and SOB+RFNR in cases 1 and 2,
+/// and <= 3x at 1,000,000 counts for SOB+RFNR in case 1. Not met, and so not asserted: the
+/// issue's "no chatter" (max du <= 0.05 N.m) at 40,000 counts, SOB+map in case 2 (its map
+/// adapts through the observer's lag) and SOB+RFNR in case 2 at 1,000,000 counts (4e-5 rad,
+/// the velocity observer's model error with doubled friction; docs/sensing.md).
+#[test]
+fn told_encoder_meets_the_issue_18_targets() {
+    let told = |mode: i32, counts: u32| ControllerParams { q_encoder_counts: counts as i32, ..params(mode, 2) };
+    for (c, mode, counts, factor) in [(1, 1, 40_000, 1.15), (1, 5, 40_000, 1.15), (1, 2, 40_000, 1.15), (2, 2, 40_000, 1.15), (1, 2, 1_000_000, 3.0)] {
+        let raw = run(c, params(mode, 2), counts).unwrap();
+        let centred = run(c, told(mode, counts), counts).unwrap();
+        let f = floor(counts);
+        println!(
+            "case {c} mode {mode} {counts} counts: reading as is {:.3e} ({:.2}x pi/counts), told the encoder {:.3e} ({:.2}x), max du {:.2e}",
+            raw.rms_e(0.0), raw.rms_e(0.0) / f, centred.rms_e(0.0), centred.rms_e(0.0) / f, centred.max_du(1.0)
+        );
+        assert!(centred.rms_e(0.0) <= factor * f, "case {c} mode {mode} {counts}: {:.3e} > {factor} x {f:.3e}", centred.rms_e(0.0));
+        assert!(centred.rms_e(0.0) < raw.rms_e(0.0), "case {c} mode {mode} {counts}: the centred reading is not better");
+        assert!(centred.max_du(1.0) < 1.0, "case {c} mode {mode} {counts}: chatters, max du {}", centred.max_du(1.0));
     }
 }

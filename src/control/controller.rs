@@ -36,6 +36,7 @@ use super::observer::{FrictionStateObserver, ObserverInputs};
 use super::reference::{ReferenceSample, ReferenceSource};
 use super::rfnn::{LearningRates, LearningSignal, Rfnn, RfnnConfig, RfnnForward};
 use super::sliding_surface::{integration_allowed, tracking_error, SlidingSurface, TrackingError};
+use super::encoder::count_centre_offset;
 use super::velocity::{VelocityEstimator, VelocitySource};
 use crate::plant::BallScrew;
 
@@ -89,6 +90,9 @@ pub struct ControllerParams {
     pub velocity_observer_bandwidth: f64,
     /// Cap the design bandwidths by the sample period ([`super::bandwidth_cap`]).
     pub bandwidth_cap: bool,
+    /// Counts per revolution of the encoder read as the q input, 0 = q used as is
+    /// ([`super::encoder`]).
+    pub q_encoder_counts: i32,
 }
 
 impl Default for ControllerParams {
@@ -194,6 +198,9 @@ impl ControllerParams {
         non_negative("map_rate", self.map.rate)?;
         non_negative("map_leakage", self.map.leakage)?;
         positive("velocity_observer_bandwidth", self.velocity_observer_bandwidth)?;
+        if self.q_encoder_counts < 0 {
+            return Err(format!("q_encoder_counts = {} must be >= 0 (0: the q input is used as it is)", self.q_encoder_counts));
+        }
         Ok(())
     }
 }
@@ -265,6 +272,8 @@ pub struct FrictionController {
     pid: Pid,
     map: FrictionMap,
     velocity: VelocityEstimator,
+    /// Added to the q input: half a count with `q_encoder_counts`, else 0.
+    position_offset: f64,
 }
 
 impl Evaluation {
@@ -324,6 +333,7 @@ impl FrictionController {
                 params.sample_period,
                 params.velocity_observer_bandwidth,
             ),
+            position_offset: count_centre_offset(params.q_encoder_counts),
         })
     }
 
@@ -387,13 +397,22 @@ impl FrictionController {
     /// `qdot` (the velocity input, used only with `velocity_source = 0`); changes nothing.
     #[inline]
     pub fn evaluate(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample) -> Evaluation {
+        let q = self.position(q);
         self.evaluate_at_state(t, q, self.velocity.estimate(q, qdot), external)
+    }
+
+    /// The position the controller takes from its q input: with `q_encoder_counts`, the middle of
+    /// the count the reading names ([`super::encoder`]).
+    #[inline]
+    pub fn position(&self, q: f64) -> f64 {
+        q + self.position_offset
     }
 
     /// [`evaluate`](Self::evaluate) written over `evaluation`, in place: an evaluation is large,
     /// and the FMU keeps the one it serves each sample.
     #[inline]
     pub fn evaluate_into(&self, t: f64, q: f64, qdot: f64, external: &ReferenceSample, evaluation: &mut Evaluation) {
+        let q = self.position(q);
         *evaluation = self.law(t, q, self.velocity.estimate(q, qdot), external);
     }
 

@@ -1,5 +1,5 @@
 //! The position input as an incremental encoder gives it (interface parameter
-//! `encoder_counts` of the controller). Beyond the paper, whose simulations use the exact q.
+//! `q_encoder_counts` of the controller). Beyond the paper, whose simulations use the exact q.
 //!
 //! An encoder counter reports the count N with `q` in `[N*res, (N+1)*res)`,
 //! `res = 2*pi/encoder_counts`: the plant's `q_meas = floor(q/res)*res` and any counter that
@@ -11,7 +11,7 @@
 //! position within the count, zero-mean, RMS `res/sqrt(12)` (4.5e-5 rad at 40,000 counts) for a
 //! uniformly swept count.
 //!
-//! `encoder_counts = 0` (the default): the position input is used as it is (an exact q, or a
+//! `q_encoder_counts = 0` (the default): the position input is used as it is (an exact q, or a
 //! reading whose convention the controller is not told).
 
 use std::f64::consts::PI;

@@ -122,11 +122,13 @@ crate::declare_variables! {
     T_map: Real, Output, Discrete => .unit("N.m").depends_on(&[vr::qdot_ref, vr::qddot_ref])
         .description("Mode 5: learned friction map F_dir(qdot_d) + theta*T_nom, T_nom the nominal LuGre friction along the desired motion");
     velocity_source: Integer, Parameter, Fixed -> law.velocity_source => .codes(&["qdot input", "backward difference of q", "observer"]).start(0.0).min(0.0).max(2.0)
-        .description("Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the LuGre friction estimate T_z_hat (modes 1, 2, 5; clamped to +-2*T_s), corrected by the q input. With 1 and 2 the qdot input is ignored");
+        .description("Velocity used by the law and every estimator: 0 = the qdot input; 1 = backward difference (q_k - q_k-1)/h of the q input (0 at the first sample); 2 = observer on the nominal rigid body fed the applied u and the LuGre friction estimate T_z_hat (modes 1, 2, 5) plus the RFNN's T_d_hat (mode 2), each clamped to +-2*T_s, corrected by the q input. With 1 and 2 the qdot input is ignored");
     velocity_observer_bandwidth: Real, Parameter, Fixed -> law.velocity_observer_bandwidth => .unit("rad/s").start(50.0)
         .description("velocity_source = 2: the observer's triple pole (> 0)");
     qdot_hat: Real, Output, Discrete => .unit("rad/s").depends_on(&[vr::q, vr::qdot])
         .description("Velocity the law used: the qdot input (velocity_source = 0) or its estimate");
+    q_encoder_counts: Integer, Parameter, Fixed -> law.q_encoder_counts => .start(0.0).min(0.0)
+        .description("Counts per revolution of the encoder whose reading is the q input, a counter that truncates (q = N*2*pi/q_encoder_counts for a shaft within count N, as the plant's q_meas with its encoder_counts): the controller uses the middle of the count, q + pi/q_encoder_counts, which removes the reading's mean error of half a count; 0 = the q input is used as it is; contract v3");
     bandwidth_cap: Integer, Parameter, Fixed -> law.bandwidth_cap => .codes(&["the gains as given", "capped by the sample period"]).start(1.0).min(0.0).max(1.0)
         .description("1 = the design bandwidths follow the sample period (docs/sampling.md): beta/J capped at 1/sample_period, eta, the RFNN rates and the PID and DOB gains scaled with it, the observer's Phi*s coupling capped at 0.8/sample_period, and with velocity_source = 2 the adaptation kept below 0.9x the velocity observer's bandwidth (no change at the paper's 4 ms); 0 = the gains exactly as given; contract v3");
     input_timing: Integer, Parameter, Fixed -> input_timing => .codes(&["inputs set before doStep(t, h) are the values at t", "they are the plant's values at t + h: a master that steps the plant first"]).start(0.0).min(0.0).max(1.0)
