@@ -124,12 +124,24 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
         _say(progress, f"stage 2, start {k + 1}: cost {r.cost:.6g} after {r.iterations} iterations")
     best = min(trials, key=lambda r: r.cost)
     x, nu = best.x, None
+    if static is not None:
+        windows = window_lengths({**tr.params(x), **{k: static[k] for k in STATIC}}, windows, log.h)
+        _say(progress, f"stage 2, windows {windows[0]:.3g} s and {windows[1]:.3g} s (the falling branch's "
+                       f"divergence rate {unstable_rate({**tr.params(x), **{k: static[k] for k in STATIC}}):.3g} 1/s)")
     result = None
     for i, win in enumerate(windows):
         # The short windows bring the parameters close (at most 15 iterations, 70 % of the
         # budget); the joint refinement on the longer ones takes the rest.
         last = i == len(windows) - 1
         stage_deadline = max(t0 + budget * (1.0 if last else 0.7), F.clock() + 0.02 * budget)
+        if last and st.steady is not None:
+            # The steady rows' scale re-read at the current parameters: their RMS about the
+            # simulation fit's friction curve (not the MAD about the steady-state fit's), so
+            # that a few points off the LuGre steady state neither pull the fit nor narrow the
+            # intervals beyond what their scatter supports.
+            r = F._steady_residual(st, x) * st.steady["sigma"]
+            st.steady["sigma"] = max(st.steady["sigma"], float(np.sqrt(np.mean(r ** 2))))
+            _say(progress, f"stage 4, steady-sliding rows' scatter {st.steady['sigma']:.3g}")
         result = F.run_stage(st, log, x, win, stage_deadline, max_iterations=80 if last else 15,
                              say=lambda m: _say(progress, m), robust=last)
         x = result.x
@@ -150,6 +162,42 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
     for msg in fit.problems:
         _say(progress, "warning: " + msg)
     return fit
+
+
+DIVERGENCE = 4.0   # e-folds of the falling branch's divergence allowed over the short window
+
+
+def unstable_rate(p: dict) -> float:
+    """The fastest divergence of two nearby trajectories while sliding on the falling branch
+    of the Stribeck curve: max over v of -(dG/dv + sigma2)/J (1/s; <= 0 where friction rises
+    with speed everywhere), where the bristles relax faster than that (p needs sigma0). There the shaft is unstable without the controller: a window
+    simulated open loop from its start state amplifies any error in that state (or in the
+    simulation) by exp(rate * t)."""
+    v = p["qdot_s"] * np.geomspace(1e-3, 30.0, 400)
+    r = (v / p["qdot_s"]) ** p["stribeck_exponent"]
+    G = p["T_c"] + (p["T_s"] - p["T_c"]) * np.exp(-r)
+    dG = -(p["T_s"] - p["T_c"]) * np.exp(-r) * p["stribeck_exponent"] * r / v
+    rate = -(dG + p["sigma2"]) / p["J"]
+    # The friction follows its steady-state curve only where the bristles relax faster than
+    # that (rate sigma0 |v| / G); slower, near zero speed, the pre-sliding spring holds it.
+    return float(np.max(np.minimum(rate, p["sigma0"] * v / G)))
+
+
+def window_lengths(static: dict | None, windows, h: float) -> tuple:
+    """The multiple-shooting windows, shortened where the falling branch diverges fast: the
+    short window at most DIVERGENCE e-folds of `unstable_rate`, the longer one in the same
+    proportion (at least 8 samples). On a heavy friction's low speeds (2-3x the paper's
+    Stribeck drop over a small qdot_s: 20-30 1/s) a 0.3 s window spans 7-10 e-folds: its
+    simulated q depends on the start state and the parameters so strongly that the cost is
+    ragged and the fit lands off (qdot_s +7 %, or sigma0 +30 % on the linear axis). The
+    paper's plant and the case-2 plant (about 2 1/s) keep the defaults."""
+    if static is None:
+        return tuple(windows)
+    rate = unstable_rate(static)
+    if not rate * windows[0] > DIVERGENCE:
+        return tuple(windows)
+    f = DIVERGENCE / (rate * windows[0])
+    return tuple(max(w * f, 8 * h) for w in windows)
 
 
 def expected_residual(log: Log, rq: np.ndarray, res: float, J: float) -> float:

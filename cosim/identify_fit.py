@@ -184,20 +184,59 @@ def nu_prior_z(st: FitState, w: Windows, x) -> np.ndarray:
     return z_estimate(st.transform.params(x), w)
 
 
-def steady_points(log: Log, min_points: int = 20) -> dict | None:
-    """Points of steady sliding (see steady_state_fit), one per 0.2 s (about independent), as
-    extra rows of the fit: on a constant-velocity segment a short window's q hardly tells the
-    friction level (its free qdot0 absorbs it), while the average torque over the segment
-    does. Their weight: the scatter of u over the points after the steady-state fit."""
+STEADY_SPAN = 0.2      # s: the averaging span of a steady-sliding point
+STEADY_SETTLE = 0.0    # s: how long the velocity must already have been constant before it
+STEADY_CLEAR = 0.0     # s: how long it must stay constant after it
+
+
+def steady_sliding(log: Log):
+    """(mask, v, u, a): the samples of steady sliding and the velocity, u (smoothed as q is)
+    and acceleration averaged over STEADY_SPAN around each sample.
+
+    Steady: over the span the velocity varies by less than 5 % (a constant-velocity segment,
+    not a stick-slip cycle or a reversal), and it does so, at the same velocity, over the span
+    STEADY_SETTLE earlier and the span STEADY_CLEAR later as well. Both matter:
+    - earlier: the LuGre steady state u = sign(v) G(v) + sigma2 v holds only once the bristles
+      have relaxed, after the shaft has slid a few bristle lengths G/sigma0 at that speed (a
+      time constant G/(sigma0 |v|): 0.04 s at 0.03 rad/s on the case-2 plant);
+    - later: at the end of a segment the smoothed velocity and acceleration (40 and 80 ms
+      spans) already see the coming reversal, and the friction lags it.
+    Such points lie off the steady-state curve by up to 10x the points' scatter. Under a stiff
+    controller (SMC: u scatters little, so these rows weigh much) they biased the Stribeck
+    exponent by -4 to -6 % on every FMU-pair log; with the steady rows left out, the same logs
+    gave it within 0.1 %, and with these conditions within 0.3 %.
+    """
     from scipy.ndimage import uniform_filter1d
     from scipy.signal import savgol_filter
     from .identify_baseline import moving_speed
     _, v, a = derivatives(log)
     us = savgol_filter(log.u, smooth_span(log.h), 2, mode="interp")
-    n = max(3, int(round(0.2 / log.h)))
+    n = max(3, int(round(STEADY_SPAN / log.h)))
     vm = uniform_filter1d(v, n)
     vs2 = np.maximum(uniform_filter1d(v * v, n) - vm ** 2, 0.0)
-    steady = (np.abs(v) > moving_speed(log, v)) & (np.sqrt(vs2) < 0.05 * np.abs(vm)) & (np.sign(vm) == np.sign(v))
+    flat = (np.abs(v) > moving_speed(log, v)) & (np.sqrt(vs2) < 0.05 * np.abs(vm)) & (np.sign(vm) == np.sign(v))
+    def agrees(lag):   # [k]: flat at k and at k + lag, at the same velocity (False past the end)
+        out = np.zeros_like(flat)
+        if 0 < lag < len(flat):
+            out[:-lag] = flat[:-lag] & flat[lag:] & (np.abs(vm[:-lag] - vm[lag:]) < 0.05 * np.abs(vm[lag:]))
+        return out if lag > 0 else flat.copy()
+    after, before = int(round(STEADY_CLEAR / log.h)), int(round(STEADY_SETTLE / log.h))
+    ok = flat & agrees(after)
+    if before > 0:
+        prior = np.zeros_like(flat)
+        prior[before:] = agrees(before)[:-before]
+        ok &= prior
+    flat = ok
+    return flat, vm, uniform_filter1d(us, n), uniform_filter1d(a, n)
+
+
+def steady_points(log: Log, min_points: int = 20) -> dict | None:
+    """Points of steady sliding (steady_sliding), one per STEADY_SPAN (about independent), as
+    extra rows of the fit: on a constant-velocity segment a short window's q hardly tells the
+    friction level (its free qdot0 absorbs it), while the average torque over the segment
+    does. Their weight: the scatter of u over the points after the steady-state fit."""
+    steady, vm, um, am = steady_sliding(log)
+    n = max(3, int(round(STEADY_SPAN / log.h)))
     idx = np.flatnonzero(steady)
     if idx.size == 0:
         return None
@@ -209,7 +248,11 @@ def steady_points(log: Log, min_points: int = 20) -> dict | None:
     keep = np.array(keep)
     if keep.size < min_points:
         return None
-    return {"v": vm[keep], "u": uniform_filter1d(us, n)[keep], "a": uniform_filter1d(a, n)[keep], "sigma": None}
+    # The points of one constant-velocity segment (consecutive, n apart) share its errors --
+    # the encoder's quantisation of its velocity, the controller's slow swing -- and count as
+    # one cluster in the intervals (covariance).
+    segment = np.concatenate([[0], np.cumsum(np.diff(keep) > n)])
+    return {"v": vm[keep], "u": um[keep], "a": am[keep], "sigma": None, "segment": segment}
 
 
 def _steady_residual(st: FitState, x) -> np.ndarray | None:
@@ -220,6 +263,7 @@ def _steady_residual(st: FitState, x) -> np.ndarray | None:
     sp = st.steady
     r = lugre_sim.steady_friction(p, sp["v"]) + p["J"] * sp["a"] - sp["u"] - p["T_offset"]
     return r / sp["sigma"]
+
 
 
 def _steady_terms(st: FitState, x):
@@ -248,8 +292,9 @@ def _system(st, w, x, rq, prior, Jt, Jv, Jz, sigma_z):
         p = len(x)
         A[:p, :p] += J.T @ J
         g[:p] += J.T @ r
-        Sss = np.zeros((A.shape[0], r.size))
-        Sss[:p] = (J * r[:, None]).T
+        seg = st.steady["segment"]
+        Sss = np.zeros((A.shape[0], int(seg.max()) + 1))
+        Sss[:p] = np.stack([np.bincount(seg, J[:, j] * r) for j in range(p)])
         S = np.hstack([S, Sss])
     return A, g, S
 
@@ -319,6 +364,53 @@ def _normal_equations(st, w, rq, prior, Jt, Jv, Jz, sigma_z):
     return A, g, S
 
 
+def _arrow_blocks(A: np.ndarray, p: int, extra=None):
+    """The blocks of the normal matrix: globals (p x p), globals-window (p, Nw, 3) and the
+    windows' own 3 x 3 blocks (Nw, 3, 3) -- the windows do not couple to each other."""
+    Nw = (A.shape[0] - p) // 3
+    idx = p + 3 * np.arange(Nw)[:, None] + np.arange(3)[None, :]
+    D = A[idx[:, :, None], idx[:, None, :]].copy()
+    B = A[:p, p:].reshape(p, Nw, 3)
+    Att = A[:p, :p].copy()
+    if extra is not None:
+        Att[np.diag_indices(p)] += extra[:p]
+        D[:, np.arange(3), np.arange(3)] += extra[p:].reshape(Nw, 3)
+    return Att, B, D
+
+
+def arrow_solve(A: np.ndarray, g: np.ndarray, p: int, damping: np.ndarray) -> np.ndarray:
+    """(A + diag(damping))^-1 g by the Schur complement on the globals: each window's 3 x 3
+    block is eliminated on its own, so the cost grows linearly with the number of windows
+    (short windows -- an unstable Stribeck branch, see identify.window_lengths -- make many)."""
+    Att, B, D = _arrow_blocks(A, p, damping)
+    Nw = D.shape[0]
+    Di = np.linalg.inv(D)                                   # (Nw, 3, 3)
+    gn = g[p:].reshape(Nw, 3)
+    BDi = np.einsum("pwi,wij->pwj", B, Di)
+    S = Att - np.einsum("pwj,qwj->pq", BDi, B)
+    rt = g[:p] - np.einsum("pwj,wj->p", BDi, gn)
+    xt = np.linalg.solve(S, rt)
+    xn = np.einsum("wij,wj->wi", Di, gn - np.einsum("pwi,p->wi", B, xt))
+    return np.concatenate([xt, xn.reshape(-1)])
+
+
+def arrow_inverse_rows(A: np.ndarray, p: int) -> np.ndarray:
+    """The first p rows of A^-1 (the globals' rows), by the same elimination."""
+    Att, B, D = _arrow_blocks(A, p)
+    Nw = D.shape[0]
+    try:
+        Di = np.linalg.inv(D)
+    except np.linalg.LinAlgError:
+        Di = np.linalg.pinv(D)
+    BDi = np.einsum("pwi,wij->pwj", B, Di)
+    S = Att - np.einsum("pwj,qwj->pq", BDi, B)
+    try:
+        Si = np.linalg.inv(S)
+    except np.linalg.LinAlgError:
+        Si = np.linalg.pinv(S)
+    return np.hstack([Si, -(Si @ BDi.reshape(p, 3 * Nw))])
+
+
 def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: float,
               max_iterations: int = 40, nu: np.ndarray | None = None, say=None,
               free_globals: bool = True, every: int = 1, robust: bool = False) -> StageResult:
@@ -359,7 +451,7 @@ def run_stage(st: FitState, log: Log, x: np.ndarray, window: float, deadline: fl
             if clock() > deadline:
                 break
             try:
-                step = -np.linalg.solve(A + lam * np.diag(d), g)
+                step = -arrow_solve(A, g, p, lam * d)
             except np.linalg.LinAlgError:
                 lam *= 10
                 continue
@@ -435,18 +527,12 @@ def steady_state_fit(log: Log, start: dict) -> dict | None:
     from scipy.optimize import least_squares
     from scipy.signal import savgol_filter
     from .identify_baseline import moving_speed
-    from scipy.ndimage import uniform_filter1d
     _, v, a = derivatives(log)
     us = savgol_filter(log.u, smooth_span(log.h), 2, mode="interp")
     sliding = np.abs(v) > moving_speed(log, v)
-    # Steady sliding: over 0.2 s the velocity varies by less than 5 % (a constant-velocity
-    # segment, not a stick-slip cycle or a reversal); u and v averaged over it.
-    n = max(3, int(round(0.2 / log.h)))
-    vm = uniform_filter1d(v, n)
-    vs2 = np.maximum(uniform_filter1d(v * v, n) - vm ** 2, 0.0)
-    steady = sliding & (np.sqrt(vs2) < 0.05 * np.abs(vm)) & (np.sign(vm) == np.sign(v))
+    steady, vm, um, am = steady_sliding(log)
     if steady.sum() >= 50:
-        v, F = vm[steady], uniform_filter1d(us, n)[steady] - start["J"] * uniform_filter1d(a, n)[steady]
+        v, F = vm[steady], um[steady] - start["J"] * am[steady]
     elif sliding.sum() >= 50:
         v, F = v[sliding], us[sliding] - start["J"] * a[sliding]
     else:
@@ -536,6 +622,9 @@ def grid_start(st: FitState, log: Log, start: dict, window: float, say=None, kee
     return [tr.to_x(cands[i]) for i in picked]
 
 
+CLUSTER_SPAN = 2.0   # s of log per cluster of the sandwich estimate (covariance)
+
+
 def covariance(st: FitState, r: StageResult) -> tuple[np.ndarray, float, float]:
     """Covariance of the global parameters (names order), the residual variance and the lag-1
     correlation of the residual.
@@ -544,8 +633,9 @@ def covariance(st: FitState, r: StageResult) -> tuple[np.ndarray, float, float]:
     residual's own variance (so the model error is in it, not only the quantisation and the
     noise) times the inverse normal matrix, inflated by (1 + rho)/(1 - rho) for the residual's
     lag-1 correlation; (2) the window-clustered sandwich A^-1 (sum_w s_w s_w^T) A^-1 from each
-    window's gradient s_w, which holds whatever correlation a torque noise or a model error
-    puts into a window's residual (windows as independent clusters)."""
+    window's gradient s_w, summed over clusters of consecutive windows (CLUSTER_SPAN), which
+    holds whatever correlation a torque noise or a model error puts into the residual within
+    a cluster (clusters taken as independent)."""
     p = len(r.x)
     rq = r.rq / st.scale
     Nw = rq.shape[1]
@@ -556,13 +646,18 @@ def covariance(st: FitState, r: StageResult) -> tuple[np.ndarray, float, float]:
     rho = float(np.corrcoef(a, b)[0, 1]) if np.std(a) > 0 and np.std(b) > 0 else 0.0
     rho = min(max(rho, 0.0), 0.995)
     s2 *= (1 + rho) / (1 - rho)
-    try:
-        inv = np.linalg.inv(r.A)
-    except np.linalg.LinAlgError:
-        inv = np.linalg.pinv(r.A)
-    cov_classic = s2 * inv[:p, :p]
-    M = inv[:p] @ r.scores
-    cov_sandwich = (M @ M.T) * Nw / max(Nw - p, 1)
+    inv = arrow_inverse_rows(r.A, p)   # the globals' rows of A^-1
+    cov_classic = s2 * inv[:, :p]
+    # Clusters of CLUSTER_SPAN seconds of consecutive windows (and the steady segments): in
+    # closed loop a torque noise moves u and q for longer than one window (the controller
+    # answers it), so neighbouring windows' errors are not independent.
+    per = max(1, int(math.ceil(CLUSTER_SPAN / r.window - 1e-9)))
+    Sw, Ss = r.scores[:, :Nw], r.scores[:, Nw:]
+    Sw = np.add.reduceat(Sw, np.arange(0, Nw, per), axis=1)
+    scores = np.hstack([Sw, Ss])
+    nc = scores.shape[1]
+    M = inv @ scores
+    cov_sandwich = (M @ M.T) * nc / max(nc - p, 1)
     d = np.sqrt(np.maximum(np.diag(cov_classic), np.diag(cov_sandwich)))
     dc = np.sqrt(np.maximum(np.diag(cov_classic), 1e-300))
     # The classical correlation structure, scaled to the larger variances.

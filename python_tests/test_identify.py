@@ -44,11 +44,13 @@ def errors(true, found) -> dict:
 
 # Where the targets are NOT met (docs/identification.md, "Accuracy"): the measured error with a
 # margin, so that a regression still fails. Each of these errors lies within the fit's 95 %
-# interval (asserted where the fit is checked).
+# interval (asserted where the fit is checked). The linear axis's sigma0 +27 %, sigma1 -30 %,
+# J +1.9 % were misses before the divergence-limited windows (identify.window_lengths); its
+# exponent, +2.45 % with them (-0.65 % before), is a miss of 0.45 points now.
 KNOWN_MISSES = {
     "heavy": {"T_s": 0.03, "qdot_s": 0.10},            # qdot_s +7.4 %, T_s -2.0 %
     "FMU pair, SMC": {"stribeck_exponent": 0.07},      # -5.3 % (held-out split 70/30)
-    "linear": {"sigma0": 0.40, "sigma1": 0.40, "J": 0.025},  # +27 %, -30 %, +1.9 %
+    "linear": {"stribeck_exponent": 0.035},            # +2.45 %
 }
 
 
