@@ -75,8 +75,11 @@ def _say(progress, msg):
 
 
 def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progress=None,
-             axis: str = "rotary", windows=WINDOWS) -> Fit:
-    """The stages above on a log (a Log or {"time", "u", "q"[, "qdot"]}); J identified unless given."""
+             axis: str = "rotary", windows=WINDOWS, steady_spans: tuple | None = None) -> Fit:
+    """The stages above on a log (a Log or {"time", "u", "q"[, "qdot"]}); J identified unless given.
+
+    steady_spans: (before, after) [s], how long the velocity must be constant around a steady
+    point beyond its own 0.2 s (identify_fit.steady_sliding; default off, (0, 0))."""
     if axis not in UNITS:
         raise ValueError(f"axis must be 'rotary' or 'linear', not {axis!r}")
     if J is not None and not J > 0:
@@ -104,14 +107,15 @@ def identify(log, J: float | None = None, budget: float = DEFAULT_BUDGET, progre
     start = {"T_c": 0.9 * base["F_c"], "sigma2": max(base["F_v"], 1e-3 * base["F_c"] / max(1e-9, float(np.max(np.abs(np.diff(log.q)))) / log.h)),
              "J": base["J"] if J is None else J, "T_offset": base["T_offset"]}
     # The steady rows (F.steady_points), weighted by the scatter of u about the steady-state fit.
-    static = F.steady_state_fit(log, start)
-    steady = F.steady_points(log)
+    static = F.steady_state_fit(log, start, steady_spans)
+    steady = F.steady_points(log, spans=steady_spans)
     if static is not None and steady is not None:
         r = lugre_sim.steady_friction(static, steady["v"]) + static["J"] * steady["a"] - steady["u"] - static["T_offset"]
         steady["sigma"] = max(1.4826 * float(np.median(np.abs(r - np.median(r)))), 1e-6 * static["T_c"])
         st.steady = steady
         _say(progress, f"stage 2, {len(steady['v'])} steady-sliding points, torque scatter {steady['sigma']:.3g}")
-    starts = F.grid_start(st, log, start, windows[0], lambda m: _say(progress, "stage 2," + m), keep=5)
+    starts = F.grid_start(st, log, start, windows[0], lambda m: _say(progress, "stage 2," + m), keep=5,
+                          spans=steady_spans)
     stages, problems = [], []
     # A few iterations from each of the best grid points (the cost has local minima where
     # the stick-slip of a window depends on sigma0), then on from the best.
@@ -384,6 +388,7 @@ def run_plant(params: dict, time_, u, encoder_counts: int = 40_000, J: float = D
 
 # ---- identify, then control (issue 12, part 5; issue 19: from a closed-loop log) ---------------
 
+ITC_STEADY_SPANS = (0.2, 0.2)  # s: identify_then_control's steady-row selection (see there)
 CASE2_TORQUE_SCALE = 0.25   # kept for callers of the open-loop design (the study no longer uses it)
 
 
@@ -422,7 +427,10 @@ def identify_then_control(stop: float = 40.0, step: float = 0.004, encoder_count
     design = X.closed_loop_design(step, **(design_kw if design_kw is not None else {"segments": 8, "hold": 1.0}))
     plant = {k: true[k] for k in FRICTION + ("J",)}
     log = run_closed_loop(design, plant, mode=0, encoder_counts=encoder_counts)
-    fit = identify(log, J=J, progress=progress, budget=budget)
+    # The steady rows' selection of identify_fit.steady_sliding with 0.2 s before and after:
+    # on this SMC log it takes the Stribeck exponent from -6 % to within 0.2 %
+    # (docs/identification.md, "Accuracy", the FMU pair's exponent).
+    fit = identify(log, J=J, progress=progress, budget=budget, steady_spans=ITC_STEADY_SPANS)
     nominal = {k: fit.params[k] for k in FRICTION + ("J",)}
     runs = {"case1": S.run_scenario(1, 1, stop=stop, step=step),
             "case2_nominal": S.run_scenario(1, 2, stop=stop, step=step),

@@ -189,7 +189,7 @@ STEADY_SETTLE = 0.0    # s: how long the velocity must already have been constan
 STEADY_CLEAR = 0.0     # s: how long it must stay constant after it
 
 
-def steady_sliding(log: Log):
+def steady_sliding(log: Log, spans: tuple | None = None):
     """(mask, v, u, a): the samples of steady sliding and the velocity, u (smoothed as q is)
     and acceleration averaged over STEADY_SPAN around each sample.
 
@@ -220,7 +220,8 @@ def steady_sliding(log: Log):
         if 0 < lag < len(flat):
             out[:-lag] = flat[:-lag] & flat[lag:] & (np.abs(vm[:-lag] - vm[lag:]) < 0.05 * np.abs(vm[lag:]))
         return out if lag > 0 else flat.copy()
-    after, before = int(round(STEADY_CLEAR / log.h)), int(round(STEADY_SETTLE / log.h))
+    settle, clear = (STEADY_SETTLE, STEADY_CLEAR) if spans is None else spans
+    after, before = int(round(clear / log.h)), int(round(settle / log.h))
     ok = flat & agrees(after)
     if before > 0:
         prior = np.zeros_like(flat)
@@ -230,12 +231,12 @@ def steady_sliding(log: Log):
     return flat, vm, uniform_filter1d(us, n), uniform_filter1d(a, n)
 
 
-def steady_points(log: Log, min_points: int = 20) -> dict | None:
+def steady_points(log: Log, min_points: int = 20, spans: tuple | None = None) -> dict | None:
     """Points of steady sliding (steady_sliding), one per STEADY_SPAN (about independent), as
     extra rows of the fit: on a constant-velocity segment a short window's q hardly tells the
     friction level (its free qdot0 absorbs it), while the average torque over the segment
     does. Their weight: the scatter of u over the points after the steady-state fit."""
-    steady, vm, um, am = steady_sliding(log)
+    steady, vm, um, am = steady_sliding(log, spans)
     n = max(3, int(round(STEADY_SPAN / log.h)))
     idx = np.flatnonzero(steady)
     if idx.size == 0:
@@ -517,7 +518,7 @@ def best_window_states(st: FitState, w: Windows, x, nu) -> np.ndarray:
     return out
 
 
-def steady_state_fit(log: Log, start: dict) -> dict | None:
+def steady_state_fit(log: Log, start: dict, spans: tuple | None = None) -> dict | None:
     """T_c, T_s, qdot_s, stribeck_exponent, sigma2 and T_offset from the steady-state friction
     curve: u + T_offset - J*qddot = sign(v)*G(v) + sigma2*v on the sliding samples (smoothed u,
     q; J from the baseline), soft-L1 robust least squares (the samples where the bristles lag,
@@ -530,7 +531,7 @@ def steady_state_fit(log: Log, start: dict) -> dict | None:
     _, v, a = derivatives(log)
     us = savgol_filter(log.u, smooth_span(log.h), 2, mode="interp")
     sliding = np.abs(v) > moving_speed(log, v)
-    steady, vm, um, am = steady_sliding(log)
+    steady, vm, um, am = steady_sliding(log, spans)
     if steady.sum() >= 50:
         v, F = vm[steady], um[steady] - start["J"] * am[steady]
     elif sliding.sum() >= 50:
@@ -562,7 +563,8 @@ def steady_state_fit(log: Log, start: dict) -> dict | None:
             "T_offset": float(x[5] * Tc0), "J": start["J"]}
 
 
-def grid_start(st: FitState, log: Log, start: dict, window: float, say=None, keep: int = 3) -> list:
+def grid_start(st: FitState, log: Log, start: dict, window: float, say=None, keep: int = 3,
+               spans: tuple | None = None) -> list:
     """The best of a grid over (qdot_s, T_s/T_c, pre-sliding distance T_c/sigma0) around the
     baseline, and over the pre-sliding distance around the steady-state fit, every candidate
     simulated in one stacked run with the window states from the estimates."""
@@ -582,7 +584,7 @@ def grid_start(st: FitState, log: Log, start: dict, window: float, say=None, kee
                 s0 = start["T_c"] / dist
                 cands.append({**start, "qdot_s": vs, "T_s": ratio * start["T_c"], "sigma0": s0,
                               "sigma1": math.sqrt(s0 * start["J"]), "stribeck_exponent": 2.0})
-    static = steady_state_fit(log, start)
+    static = steady_state_fit(log, start, spans)
     if static is not None:
         if say is not None:
             say(" steady-state friction curve: " + ", ".join(f"{k} {v:.4g}" for k, v in static.items()))

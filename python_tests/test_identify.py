@@ -240,8 +240,8 @@ def test_identify_then_control_from_a_closed_loop_log(fmus):
     e = {k: r.metrics["rms_e"] for k, r in result["runs"].items()}
     assert e["case2_nominal"] > 100 * e["case1"]  # the mismatch the identification removes
     assert result["ratio"] == pytest.approx(e["case2_identified"] / e["case1"])
-    # The target is 1.5x; it reaches 2.11x (1.98x without bandwidth_cap) (docs/identification.md, "Identify, then
-    # control": the exponent comes out -6 % from the FMU pair's logs). 2.2x guards it.
-    assert e["case2_identified"] <= 2.2 * e["case1"], e
+    # The target: within 1.5x of case 1 (1.32x; 2.11x before the steady rows' spans of
+    # identify.ITC_STEADY_SPANS: docs/identification.md, "Identify, then control").
+    assert e["case2_identified"] <= 1.5 * e["case1"], e
     md = I.identify_then_control_markdown(result, 40.0)
     assert "closed-loop log" in md and "T_offset" in md
