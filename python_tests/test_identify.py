@@ -44,11 +44,13 @@ def errors(true, found) -> dict:
 
 # Where the targets are NOT met (docs/identification.md, "Accuracy"): the measured error with a
 # margin, so that a regression still fails. Each of these errors lies within the fit's 95 %
-# interval (asserted where the fit is checked).
+# interval (asserted where the fit is checked). The linear axis's sigma0 +27 %, sigma1 -30 %,
+# J +1.9 % were misses before the divergence-limited windows (identify.window_lengths); its
+# exponent, +2.45 % with them (-0.65 % before), is a miss of 0.45 points now.
 KNOWN_MISSES = {
     "heavy": {"T_s": 0.03, "qdot_s": 0.10},            # qdot_s +7.4 %, T_s -2.0 %
     "FMU pair, SMC": {"stribeck_exponent": 0.07},      # -5.3 % (held-out split 70/30)
-    "linear": {"sigma0": 0.40, "sigma1": 0.40, "J": 0.025},  # +27 %, -30 %, +1.9 %
+    "linear": {"stribeck_exponent": 0.035},            # +2.45 %
 }
 
 
@@ -238,8 +240,8 @@ def test_identify_then_control_from_a_closed_loop_log(fmus):
     e = {k: r.metrics["rms_e"] for k, r in result["runs"].items()}
     assert e["case2_nominal"] > 100 * e["case1"]  # the mismatch the identification removes
     assert result["ratio"] == pytest.approx(e["case2_identified"] / e["case1"])
-    # The target is 1.5x; it reaches 2.11x (1.98x without bandwidth_cap) (docs/identification.md, "Identify, then
-    # control": the exponent comes out -6 % from the FMU pair's logs). 2.2x guards it.
-    assert e["case2_identified"] <= 2.2 * e["case1"], e
+    # The target: within 1.5x of case 1 (1.32x; 2.11x before the steady rows' spans of
+    # identify.ITC_STEADY_SPANS: docs/identification.md, "Identify, then control").
+    assert e["case2_identified"] <= 1.5 * e["case1"], e
     md = I.identify_then_control_markdown(result, 40.0)
     assert "closed-loop log" in md and "T_offset" in md
