@@ -11,10 +11,11 @@
 //!
 //! **Observer** (`velocity_source = 2`). The nominal rigid body of eq. 19,
 //! `J*qddot = u - sigma3*qdot - d`, discretised exactly over a sample for a held u and d
-//! ([`RigidShaft`]), with d the LuGre friction estimate `T_z_hat = Phi*z_hat` clamped to
-//! `+-2*T_s` in the modes that compensate it (1, 2, 5; 0 in the others: the controller's
-//! `velocity_model_friction` says why the fast adaptive terms are left out) plus a residual
-//! `delta` that the observer estimates itself, modelled constant:
+//! ([`RigidShaft`]), with d the LuGre friction estimate `T_z_hat = Phi*z_hat` in the modes that
+//! compensate it (1, 2, 5; 0 in the others) and the RFNN's `T_d_hat` in mode 2, each clamped to
+//! `+-2*T_s` (the controller's `velocity_model_friction` says why the RFNN's output is told and
+//! the fast adaptive terms U_hat, T_map, T_dob are not), plus a residual `delta` that the
+//! observer estimates itself, modelled constant:
 //!
 //! `x = (q, v, delta)`, `x_k+1 = A*x_k + b*(u_k - d_k)`, `y_k = q_k` (measured position).
 //!
