@@ -43,7 +43,8 @@ PREMISES_FROZEN = {"rfnn_lr_m": 0.0, "rfnn_lr_sigma": 0.0, "rfnn_lr_r": 0.0}
 
 
 def quantisation_floor(counts: int) -> float:
-    """res/2 = pi/counts (rad): the least RMS(q_d - q) of a loop on q_meas (0 for an ideal sensor)."""
+    """res/2 = pi/counts (rad): the least RMS(q_d - q) of a loop that takes q_meas as the position
+    (0 for an ideal sensor); told the encoder, the controller goes below it."""
     return math.pi / counts if counts else 0.0
 
 

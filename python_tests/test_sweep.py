@@ -80,6 +80,11 @@ def _dim(raw, name):
     return next(p for p in raw["parameters"] if p["name"] == name)
 
 
+def test_the_controller_is_told_the_drawn_encoder():
+    for d in SP.draws(checked(), 40, seed=3, stop=20.0):
+        assert d.ctrl["q_encoder_counts"] == d.plant["encoder_counts"] == d.columns["plant.encoder_counts"]
+
+
 @pytest.mark.parametrize("change, words", [
     (lambda r: r["parameters"].append({"name": "plant.nope", "dist": "uniform", "low": 0, "high": 1}), "plant.nope"),
     (lambda r: r["parameters"].append({"name": "ctrl.mode", "dist": "choice", "values": [0, 1]}), "--modes"),
@@ -93,6 +98,9 @@ def _dim(raw, name):
     (lambda r: _dim(r, "plant.T_load").update(step_at="plant.J"), "not a factor"),
     (lambda r: r.update(sampling="sobol"), "sampling"),
     (lambda r: r.update(loop={"position_output": "z"}), "position_output"),
+    (lambda r: _dim(r, "plant.encoder_counts").update(copies=["ctrl.beta"]), "same type"),
+    (lambda r: _dim(r, "friction_scale").update(copies=["ctrl.beta"]), "'copies' are for targets"),
+    (lambda r: _dim(r, "ctrl.velocity_source").update(copies=["ctrl.q_encoder_counts"]), "more than one"),
 ])
 def test_spec_errors_name_the_problem(change, words):
     raw = SP.default_spec()

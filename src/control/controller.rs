@@ -284,6 +284,11 @@ impl Evaluation {
     pub fn velocity(&self) -> f64 {
         self.velocity
     }
+    /// The position the law used (rad): the q input, with `q_encoder_counts` the middle of its
+    /// count.
+    pub fn position(&self) -> f64 {
+        self.position
+    }
 }
 
 impl FrictionController {
@@ -404,7 +409,7 @@ impl FrictionController {
     /// The position the controller takes from its q input: with `q_encoder_counts`, the middle of
     /// the count the reading names ([`super::encoder`]).
     #[inline]
-    pub fn position(&self, q: f64) -> f64 {
+    fn position(&self, q: f64) -> f64 {
         q + self.position_offset
     }
 

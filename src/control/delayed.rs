@@ -79,7 +79,7 @@ impl ComputationDelay {
         // The model's disturbance d = Phi*z + T_d: only used before one has been measured.
         let model_disturbance = at_measurement.t_z_hat + at_measurement.t_d_hat + at_measurement.u_hat;
         let mut predictor = self.predictor;
-        let predicted = predictor.predict(controller.position(q), measured.velocity(), applied.u, model_disturbance);
+        let predicted = predictor.predict(measured.position(), measured.velocity(), applied.u, model_disturbance);
         let h = t_next - t;
         let next = *controller
             .evaluate_at_state(t_next, predicted.position, predicted.velocity, &extrapolate(external, h))
