@@ -33,6 +33,16 @@ use crate::plant::BallScrew;
 pub const REACHING_LIMIT: f64 = 1.0;
 /// Largest `w_c*h` of the observer's Phi*s coupling kept at full weight (docs/sampling.md).
 pub const COUPLING_LIMIT: f64 = 0.8;
+/// `COUPLING_LIMIT` when the law's velocity comes from the velocity observer (velocity_source =
+/// 2): the z_tilde <-> s loop then closes through the observer's estimate, and measured on the
+/// default sweep (computation_delay 1, h 7-10 ms) 0.8 leaves it oscillating at 0.8/h
+/// (docs/sampling.md).
+pub const OBSERVED_COUPLING_LIMIT: f64 = 0.5;
+/// Factor on the RFNN's input scales (rfnn_e_scale, rfnn_edot_scale) when the law's velocity
+/// comes from the velocity observer: the RFNN then learns a smooth function of e and edot rather
+/// than the estimate's lag and noise, and its output's slope in edot (a velocity feedback gain on
+/// top of beta) stays small (docs/sampling.md).
+pub const OBSERVED_RFNN_INPUT_FACTOR: f64 = 10.0;
 /// Largest ratio of the U_hat loop's frequency `sqrt(eta/J)` to the velocity observer's
 /// bandwidth (velocity_source = 2): the adaptation must not outrun the velocity it is fed.
 pub const ADAPTATION_LIMIT: f64 = 0.9;
@@ -58,6 +68,9 @@ pub struct EffectiveGains {
     pub ratio: f64,
     /// The factor of the adaptation gains: r^2, times the velocity observer's limit.
     pub adaptation: f64,
+    /// The factor of the RFNN's input scales: `1/r` (its output's slopes in e and edot are
+    /// gains like beta), times `OBSERVED_RFNN_INPUT_FACTOR` with the velocity observer.
+    pub rfnn_input_scale: f64,
 }
 
 impl EffectiveGains {
@@ -94,6 +107,7 @@ impl EffectiveGains {
             },
             ratio: r,
             adaptation: r2,
+            rfnn_input_scale: if enabled && velocity_bandwidth.is_some() { OBSERVED_RFNN_INPUT_FACTOR / r } else { 1.0 / r },
         }
     }
 }
@@ -110,11 +124,13 @@ pub fn dob_bandwidth(enabled: bool, sample_period: f64, bandwidth: f64) -> f64 {
     if enabled { bandwidth.min(COUPLING_LIMIT / sample_period) } else { bandwidth }
 }
 
-/// `(COUPLING_LIMIT/h)^2*J*sigma1`: kappa of the observer's cross term is
-/// `min(1, this/Phi^2)` ([`coupling_weight`]); infinite when the cap is off.
-pub fn coupling_limit_squared(enabled: bool, nominal: &BallScrew, sample_period: f64) -> f64 {
+/// `(COUPLING_LIMIT/h)^2*J*sigma1` (`OBSERVED_COUPLING_LIMIT` with the velocity observer): kappa
+/// of the observer's cross term is `min(1, this/Phi^2)` ([`coupling_weight`]); infinite when the
+/// cap is off.
+pub fn coupling_limit_squared(enabled: bool, nominal: &BallScrew, sample_period: f64, observed_velocity: bool) -> f64 {
     if enabled {
-        let w = COUPLING_LIMIT / sample_period;
+        let limit = if observed_velocity { OBSERVED_COUPLING_LIMIT } else { COUPLING_LIMIT };
+        let w = limit / sample_period;
         w * w * nominal.inertia * nominal.friction.damping
     } else {
         f64::INFINITY
@@ -175,7 +191,7 @@ mod tests {
     fn the_coupling_weight_caps_the_coupling_frequency() {
         let p = BallScrew::paper();
         for h in [0.004, 0.008, 0.01] {
-            let limit = coupling_limit_squared(true, &p, h);
+            let limit = coupling_limit_squared(true, &p, h, false);
             for phi in [-400.0, -215.0, -50.0, 0.0, 86.4] {
                 let kappa = coupling_weight(limit, phi);
                 let w = (kappa * phi * phi / (p.inertia * p.friction.damping)).sqrt();
@@ -184,7 +200,7 @@ mod tests {
             }
         }
         // The paper's top speed (Phi ~ -215.5) at 4 ms: within 0.5 % of full weight.
-        assert!(coupling_weight(coupling_limit_squared(true, &p, 0.004), -215.5) > 0.995);
-        assert_eq!(coupling_weight(coupling_limit_squared(false, &p, 0.01), -1e4), 1.0);
+        assert!(coupling_weight(coupling_limit_squared(true, &p, 0.004, false), -215.5) > 0.995);
+        assert_eq!(coupling_weight(coupling_limit_squared(false, &p, 0.01, false), -1e4), 1.0);
     }
 }

@@ -115,9 +115,14 @@ impl ControllerParams {
         }
     }
 
+    /// The velocity observer's bandwidth when the law uses it (velocity_source = 2).
+    pub fn observed_velocity_bandwidth(&self) -> Option<f64> {
+        (self.velocity_source == VelocitySource::Observer as i32).then_some(self.velocity_observer_bandwidth)
+    }
+
     /// beta, eta and the RFNN rates the sampled law uses ([`bandwidth_cap`]).
     pub fn effective_gains(&self) -> EffectiveGains {
-        let observed_velocity = (self.velocity_source == VelocitySource::Observer as i32).then_some(self.velocity_observer_bandwidth);
+        let observed_velocity = self.observed_velocity_bandwidth();
         EffectiveGains::new(
             self.bandwidth_cap,
             &self.nominal,
@@ -298,8 +303,8 @@ impl FrictionController {
         let effective = params.effective_gains();
         let rfnn = Rfnn::new(
             RfnnConfig {
-                error_scale: params.rfnn_e_scale,
-                error_rate_scale: params.rfnn_edot_scale,
+                error_scale: params.rfnn_e_scale * effective.rfnn_input_scale,
+                error_rate_scale: params.rfnn_edot_scale * effective.rfnn_input_scale,
                 rates: effective.rates,
                 signal: params.rfnn_learning_signal,
             },
@@ -317,7 +322,7 @@ impl FrictionController {
                 &params.nominal,
                 params.k1,
                 h,
-                bandwidth_cap::coupling_limit_squared(cap, &params.nominal, h),
+                bandwidth_cap::coupling_limit_squared(cap, &params.nominal, h, params.observed_velocity_bandwidth().is_some()),
             ),
             approximation: ApproximationErrorEstimator::new(effective.eta),
             rfnn,
@@ -371,6 +376,7 @@ impl FrictionController {
         self.surface.c2 = params.c2;
         self.observer.set_gain(params.k1);
         self.approximation.eta = effective.eta;
+        // The RFNN's input scales stay those of initialisation: what it learnt keeps its meaning.
         self.rfnn.config.rates = effective.rates;
         Ok(())
     }
