@@ -31,6 +31,12 @@ use crate::plant::BallScrew;
 
 /// Largest `a = beta*h/J` of the reaching law: the held-sample pole `1 - a` stays >= 0.
 pub const REACHING_LIMIT: f64 = 1.0;
+/// `REACHING_LIMIT` of a law with the computation delay. Its predictor is exact for the nominal
+/// J only: a plant lighter by a factor rho has the true `a` times 1/rho, and the delayed loop
+/// leaves its window near a = 1. 0.8 keeps the true a <= 1 down to the sweep's lightest plant
+/// (J - 20 %); measured on the default sweep, chatter with computation_delay 1 of SOB+RFNR
+/// 6 -> 2 %, PID+FF 15 -> 2 %, SMC+DOB 5 -> 1 % (docs/sampling.md).
+pub const DELAYED_REACHING_LIMIT: f64 = 0.8;
 /// Largest `w_c*h` of the observer's Phi*s coupling kept at full weight (docs/sampling.md).
 pub const COUPLING_LIMIT: f64 = 0.8;
 /// `COUPLING_LIMIT` when the law's velocity comes from the velocity observer (velocity_source =
@@ -47,11 +53,18 @@ pub const OBSERVED_RFNN_INPUT_FACTOR: f64 = 10.0;
 /// bandwidth (velocity_source = 2): the adaptation must not outrun the velocity it is fed.
 pub const ADAPTATION_LIMIT: f64 = 0.9;
 
-/// `min(1, REACHING_LIMIT*J/(gain*h))`: the factor that caps `gain/J` at `REACHING_LIMIT/h`
-/// (1 for a gain of 0).
+/// The largest `a = beta*h/J`: `REACHING_LIMIT`, or `DELAYED_REACHING_LIMIT` for a law with
+/// the computation delay.
 #[inline]
-pub fn bandwidth_ratio(gain: f64, inertia: f64, sample_period: f64) -> f64 {
-    let limit = REACHING_LIMIT * inertia / sample_period;
+pub fn reaching_limit(delayed: bool) -> f64 {
+    if delayed { DELAYED_REACHING_LIMIT } else { REACHING_LIMIT }
+}
+
+/// `min(1, limit*J/(gain*h))`: the factor that caps `gain/J` at `limit/h`, `limit` from
+/// [`reaching_limit`] (1 for a gain of 0).
+#[inline]
+pub fn bandwidth_ratio(gain: f64, inertia: f64, sample_period: f64, delayed: bool) -> f64 {
+    let limit = reaching_limit(delayed) * inertia / sample_period;
     if gain > limit { limit / gain } else { 1.0 }
 }
 
@@ -86,8 +99,9 @@ impl EffectiveGains {
         eta: f64,
         rates: LearningRates,
         velocity_bandwidth: Option<f64>,
+        delayed: bool,
     ) -> Self {
-        let r = if enabled { bandwidth_ratio(beta, nominal.inertia, sample_period) } else { 1.0 };
+        let r = if enabled { bandwidth_ratio(beta, nominal.inertia, sample_period, delayed) } else { 1.0 };
         let mut r2 = r * r;
         if let (true, Some(w)) = (enabled, velocity_bandwidth) {
             let adaptation = (eta * r2 / nominal.inertia).sqrt();
@@ -113,8 +127,8 @@ impl EffectiveGains {
 }
 
 /// PID gains of mode 4 with their own ratio (from kd, its bandwidth-like gain): kd*r, kp*r^2, ki*r^3.
-pub fn pid_gains(enabled: bool, nominal: &BallScrew, sample_period: f64, gains: PidGains) -> PidGains {
-    let r = if enabled { bandwidth_ratio(gains.kd, nominal.inertia, sample_period) } else { 1.0 };
+pub fn pid_gains(enabled: bool, nominal: &BallScrew, sample_period: f64, gains: PidGains, delayed: bool) -> PidGains {
+    let r = if enabled { bandwidth_ratio(gains.kd, nominal.inertia, sample_period, delayed) } else { 1.0 };
     PidGains { kp: gains.kp * r * r, ki: gains.ki * r * r * r, kd: gains.kd * r }
 }
 
@@ -154,36 +168,36 @@ mod tests {
 
     #[test]
     fn the_papers_gains_are_unchanged_at_4_ms() {
-        let g = EffectiveGains::new(true, &BallScrew::paper(), 0.004, 60.0, 2000.0, rates(), None);
+        let g = EffectiveGains::new(true, &BallScrew::paper(), 0.004, 60.0, 2000.0, rates(), None, false);
         assert_eq!((g.beta, g.eta, g.ratio), (60.0, 2000.0, 1.0));
         assert_eq!(dob_bandwidth(true, 0.004, 200.0), 200.0);
         let pid = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
-        assert_eq!(pid_gains(true, &BallScrew::paper(), 0.004, pid), pid);
+        assert_eq!(pid_gains(true, &BallScrew::paper(), 0.004, pid, false), pid);
     }
 
     #[test]
     fn the_reaching_pole_stays_at_or_above_zero_and_the_powers_follow() {
         for h in [0.005, 0.008, 0.01, 0.05] {
-            let g = EffectiveGains::new(true, &BallScrew::paper(), h, 60.0, 2000.0, rates(), None);
+            let g = EffectiveGains::new(true, &BallScrew::paper(), h, 60.0, 2000.0, rates(), None, false);
             let a = g.beta * h / BallScrew::paper().inertia;
             assert!((a - REACHING_LIMIT).abs() < 1e-12, "h {h}: a = {a}");
             let r = g.ratio;
             assert!(r < 1.0);
             assert!((g.eta - 2000.0 * r * r).abs() < 1e-9 && (g.rates.output_weight - 1e4 * r * r).abs() < 1e-6);
         }
-        let off = EffectiveGains::new(false, &BallScrew::paper(), 0.01, 60.0, 2000.0, rates(), Some(50.0));
+        let off = EffectiveGains::new(false, &BallScrew::paper(), 0.01, 60.0, 2000.0, rates(), Some(50.0), false);
         assert_eq!((off.beta, off.eta), (60.0, 2000.0));
     }
 
     #[test]
     fn with_the_velocity_observer_the_adaptation_stays_below_its_bandwidth() {
         let p = BallScrew::paper();
-        let g = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), Some(50.0));
+        let g = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), Some(50.0), false);
         assert_eq!(g.beta, 60.0);
         assert!(((g.eta / p.inertia).sqrt() - ADAPTATION_LIMIT * 50.0).abs() < 1e-9, "{}", g.eta);
         assert!((g.rates.output_weight / 1e4 - g.eta / 2000.0).abs() < 1e-12);
         // A fast observer leaves the gains alone.
-        let fast = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), Some(500.0));
+        let fast = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), Some(500.0), false);
         assert_eq!(fast.eta, 2000.0);
     }
 

@@ -93,6 +93,10 @@ pub struct ControllerParams {
     /// Counts per revolution of the encoder read as the q input, 0 = q used as is
     /// ([`super::encoder`]).
     pub q_encoder_counts: i32,
+    /// `computation_delay = 1`: u on [t_k, t_k+1) is computed at t_k-1
+    /// ([`super::delayed::ComputationDelay`], run by the FMU); the sample-period rule leaves the
+    /// delayed reaching law its own margin ([`super::bandwidth_cap`]).
+    pub computation_delay: bool,
 }
 
 impl Default for ControllerParams {
@@ -131,6 +135,7 @@ impl ControllerParams {
             self.eta,
             self.learning_rates(),
             observed_velocity,
+            self.computation_delay,
         )
     }
 
@@ -316,7 +321,7 @@ impl FrictionController {
             mode: Mode::try_from(params.mode)?,
             reference: ReferenceSource::try_from(params.reference)?,
             gains: SlidingModeGains { c1: params.c1, c2: params.c2, beta: effective.beta },
-            pid_gains: bandwidth_cap::pid_gains(cap, &params.nominal, h, params.pid),
+            pid_gains: bandwidth_cap::pid_gains(cap, &params.nominal, h, params.pid, params.computation_delay),
             surface: SlidingSurface::new(params.c1, params.c2),
             observer: FrictionStateObserver::new(
                 &params.nominal,

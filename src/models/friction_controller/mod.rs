@@ -74,8 +74,6 @@ fn same_instant(a: f64, b: f64) -> bool {
 pub struct ControllerSettings {
     /// The sampled law's parameters.
     pub law: ControllerParams,
-    /// `computation_delay = 1`: u on [t_k, t_k+1) is computed at t_k-1 ([`ComputationDelay`]).
-    pub computation_delay: bool,
     /// `input_timing`: false = the inputs set before doStep(t, h) are the values at t (the
     /// standard); true = they are the plant's values at t + h (a master that steps the plant
     /// first and passes its end-of-step outputs), so the doStep's samples use the inputs taken
@@ -269,6 +267,7 @@ impl Model for FrictionController {
         let x = inputs(values);
         let current_inputs = settings.input_timing.then_some(x);
         let delay = settings
+            .law
             .computation_delay
             .then(|| ComputationDelay::new(&controller, start_time, x[0], x[1], &external_reference(&x)));
         if let Some(delay) = &delay {

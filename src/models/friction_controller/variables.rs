@@ -101,7 +101,7 @@ crate::declare_variables! {
         .description("Seed of the RFNN initialisation");
     rfnn_learning_signal: Integer, Parameter, Fixed -> law.rfnn_learning_signal => .codes(&["e", "s"]).start(0.0)
         .description("Output error delta of the RFNN learning law: 0 = e (gradient of e^2/2, eq. 29), 1 = s; not in the contract v1");
-    computation_delay: Integer, Parameter, Fixed -> computation_delay => .codes(&["none, direct feedthrough", "one sample, predicted"]).start(0.0).min(0.0).max(1.0)
+    computation_delay: Integer, Parameter, Fixed -> law.computation_delay => .codes(&["none, direct feedthrough", "one sample, predicted"]).start(0.0).min(0.0).max(1.0)
         .description("0 = u at t_k from the inputs set at t_k (direct feedthrough); 1 = u served on [t_k, t_k+1) computed at t_k-1 from the inputs set then, at the plant state predicted one sample ahead: no direct feedthrough, the same trajectory in Gauss-Seidel and Jacobi masters");
     dob_bandwidth: Real, Parameter, Fixed -> law.dob_bandwidth => .unit("rad/s").start(200.0)
         .description("Mode 3: bandwidth of the disturbance observer's low-pass filter (> 0)");
