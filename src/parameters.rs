@@ -85,10 +85,18 @@ pub fn filled<T: DeserializeOwned>(byte: u8) -> T {
 }
 
 /// The generated part of [`declare_variables!`](crate::declare_variables) for the bindings:
-/// `typed_parameters(values)` and, for the tests, `typed_parameters_over(start, values)`.
+/// `typed_parameters(values)`, the struct's `Default` (the FMU's defaults) and, for the tests,
+/// `typed_parameters_over(start, values)`.
 #[macro_export]
 macro_rules! bind_parameters {
     ($params:ty; $( $name:ident $( -> $($field:ident).+ )? ; )*) => {
+        /// The FMU's defaults: the typed parameters at the declared start values.
+        impl Default for $params {
+            fn default() -> Self {
+                typed_parameters(&START_VALUES).expect("the declared start values are valid parameters")
+            }
+        }
+
         /// The typed parameters at `values` (one value per variable, in value-reference order);
         /// the error names the first variable, in declaration order, whose value does not convert.
         #[allow(dead_code)]

@@ -33,33 +33,14 @@ macro_rules! export_fmi2 {
                 me::new_discrete_states::<M>(c, info)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status { me::enter_continuous_time_mode::<M>(c) }
-            #[no_mangle]
             pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: Fmi2Component, no_set_prior: Fmi2Boolean,
                 enter_event_mode: *mut Fmi2Boolean, terminate: *mut Fmi2Boolean) -> Fmi2Status {
                 me::completed_integrator_step::<M>(c, no_set_prior, enter_event_mode, terminate)
             }
-            #[no_mangle]
-            pub extern "C" fn fmi2SetTime(c: Fmi2Component, time: f64) -> Fmi2Status { me::set_time::<M>(c, time) }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetContinuousStates(c: Fmi2Component, x: *const f64, nx: usize) -> Fmi2Status {
-                me::set_continuous_states::<M>(c, x, nx)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetDerivatives(c: Fmi2Component, dx: *mut f64, nx: usize) -> Fmi2Status {
-                me::get_state_vector::<M>(c, "fmi2GetDerivatives", StateVector::Derivatives, dx, nx)
-            }
-            #[no_mangle]
-            pub extern "C" fn fmi2GetEventIndicators(c: Fmi2Component, _indicators: *mut f64, ni: usize) -> Fmi2Status {
-                me::get_event_indicators::<M>(c, ni)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetContinuousStates(c: Fmi2Component, x: *mut f64, nx: usize) -> Fmi2Status {
-                me::get_state_vector::<M>(c, "fmi2GetContinuousStates", StateVector::States, x, nx)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: Fmi2Component, nominals: *mut f64, nx: usize) -> Fmi2Status {
-                me::get_state_vector::<M>(c, "fmi2GetNominalsOfContinuousStates", StateVector::Nominals, nominals, nx)
+            $crate::export_continuous_state_functions! {
+                instance: Fmi2Component, status: Fmi2Status;
+                fmi2EnterContinuousTimeMode, fmi2SetTime, fmi2SetContinuousStates, fmi2GetDerivatives,
+                fmi2GetEventIndicators, fmi2GetContinuousStates, fmi2GetNominalsOfContinuousStates,
             }
         });
     };
@@ -109,14 +90,6 @@ macro_rules! export_fmi2 {
                 f::get_integer::<M>(c, vr, nvr, value)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2GetBoolean(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *mut Fmi2Boolean) -> Fmi2Status {
-                f::no_variables_of_type::<M>(c, "fmi2GetBoolean", state::GET, nvr)
-            }
-            #[no_mangle]
-            pub extern "C" fn fmi2GetString(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *mut Fmi2String) -> Fmi2Status {
-                f::no_variables_of_type::<M>(c, "fmi2GetString", state::GET, nvr)
-            }
-            #[no_mangle]
             pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const f64) -> Fmi2Status {
                 f::set_real::<M>(c, vr, nvr, value)
             }
@@ -124,13 +97,10 @@ macro_rules! export_fmi2 {
             pub unsafe extern "C" fn fmi2SetInteger(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const Fmi2Integer) -> Fmi2Status {
                 f::set_integer::<M>(c, vr, nvr, value)
             }
-            #[no_mangle]
-            pub extern "C" fn fmi2SetBoolean(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *const Fmi2Boolean) -> Fmi2Status {
-                f::no_variables_of_type::<M>(c, "fmi2SetBoolean", state::SET, nvr)
-            }
-            #[no_mangle]
-            pub extern "C" fn fmi2SetString(c: Fmi2Component, _vr: *const u32, nvr: usize, _value: *const Fmi2String) -> Fmi2Status {
-                f::no_variables_of_type::<M>(c, "fmi2SetString", state::SET, nvr)
+            $crate::export_no_variables_of_type! {
+                instance: Fmi2Component, status: Fmi2Status, refuse: f::no_variables_of_type, after_values: ();
+                fmi2GetBoolean / fmi2SetBoolean: Fmi2Boolean,
+                fmi2GetString / fmi2SetString: Fmi2String,
             }
             $crate::export_fmu_state_functions! {
                 instance: Fmi2Component, state: Fmi2FmuState, byte: Fmi2Byte, status: Fmi2Status;

@@ -180,56 +180,50 @@ pub fn do_step<M: Model>(c: Fmi2Component, communication_point: f64, step: f64, 
     call::<M>(c, "fmi2DoStep", state::DO_STEP, |core| core.do_step("fmi2DoStep", communication_point, step))
 }
 
+/// A status getter that knows one status kind, `known`: `answer` for it, an error for a null
+/// `value` or any other kind (which is not a `type_name`).
+///
+/// # Safety
+/// `value` null or valid for one write.
+unsafe fn status_of_kind<M: Model, T>(c: Fmi2Component, function: &'static str, kind: c_int, value: *mut T,
+    known: c_int, type_name: &str, answer: impl FnOnce(&mut Core<M>) -> Status) -> Fmi2Status {
+    call::<M>(c, function, state::GET_STATUS, |core| {
+        if value.is_null() {
+            return core.refuse(function, "value is NULL");
+        }
+        if kind != known {
+            return core.refuse(function, &format!("status kind {kind} is not a {type_name}"));
+        }
+        answer(core)
+    })
+}
+
 /// # Safety
 /// `value` null or valid for one write.
 pub unsafe fn get_status<M: Model>(c: Fmi2Component, kind: c_int, value: *mut Fmi2Status) -> Fmi2Status {
-    call::<M>(c, "fmi2GetStatus", state::GET_STATUS, |core| {
-        if value.is_null() {
-            return core.refuse("fmi2GetStatus", "value is NULL");
-        }
-        match kind {
-            FMI2_DO_STEP_STATUS => {
-                core.logger.error("fmi2GetStatus(fmi2DoStepStatus): no asynchronous step is pending (fmi2DoStep never returns fmi2Pending)");
-                Status::Discard
-            }
-            _ => core.refuse("fmi2GetStatus", &format!("status kind {kind} is not a fmi2Status"))
-        }
+    status_of_kind::<M, _>(c, "fmi2GetStatus", kind, value, FMI2_DO_STEP_STATUS, "fmi2Status", |core| {
+        core.logger.error("fmi2GetStatus(fmi2DoStepStatus): no asynchronous step is pending (fmi2DoStep never returns fmi2Pending)");
+        Status::Discard
     })
 }
 
 /// # Safety
 /// `value` null or valid for one write.
 pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: c_int, value: *mut f64) -> Fmi2Status {
-    call::<M>(c, "fmi2GetRealStatus", state::GET_STATUS, |core| {
-        if value.is_null() {
-            return core.refuse("fmi2GetRealStatus", "value is NULL");
-        }
-        match kind {
-            FMI2_LAST_SUCCESSFUL_TIME => {
-                // The instance's time is the end of the last successful doStep.
-                *value = core.time();
-                Status::Ok
-            }
-            _ => core.refuse("fmi2GetRealStatus", &format!("status kind {kind} is not a Real status"))
-        }
+    status_of_kind::<M, _>(c, "fmi2GetRealStatus", kind, value, FMI2_LAST_SUCCESSFUL_TIME, "Real status", |core| {
+        // The instance's time is the end of the last successful doStep.
+        *value = core.time();
+        Status::Ok
     })
 }
 
 /// # Safety
 /// `value` null or valid for one write.
 pub unsafe fn get_boolean_status<M: Model>(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
-    call::<M>(c, "fmi2GetBooleanStatus", state::GET_STATUS, |core| {
-        if value.is_null() {
-            return core.refuse("fmi2GetBooleanStatus", "value is NULL");
-        }
-        match kind {
-            // The slave never asks to end the simulation early.
-            FMI2_TERMINATED => {
-                *value = FMI2_FALSE;
-                Status::Ok
-            }
-            _ => core.refuse("fmi2GetBooleanStatus", &format!("status kind {kind} is not a Boolean status"))
-        }
+    // The slave never asks to end the simulation early.
+    status_of_kind::<M, _>(c, "fmi2GetBooleanStatus", kind, value, FMI2_TERMINATED, "Boolean status", |_| {
+        *value = FMI2_FALSE;
+        Status::Ok
     })
 }
 

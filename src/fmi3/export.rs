@@ -1,21 +1,5 @@
 //! The exported symbols of one FMU binary for FMI 3.0: every function of fmi3Functions.h.
 
-/// fmi3Get/fmi3Set of variable types the model has none of (helper of [`export_fmi3!`]).
-#[doc(hidden)]
-#[macro_export]
-macro_rules! fmi3_no_variables_of_type {
-    ($( $get:ident / $set:ident : $t:ty ),* $(,)?) => { $(
-        #[no_mangle]
-        pub extern "C" fn $get(instance: Fmi3Instance, _vr: *const u32, n_vr: usize, _values: *mut $t, _n_values: usize) -> Fmi3Status {
-            u::no_variables::<M>(instance, stringify!($get), state::GET, n_vr)
-        }
-        #[no_mangle]
-        pub extern "C" fn $set(instance: Fmi3Instance, _vr: *const u32, n_vr: usize, _values: *const $t, _n_values: usize) -> Fmi3Status {
-            u::no_variables::<M>(instance, stringify!($set), state::SET, n_vr)
-        }
-    )* };
-}
-
 /// fmi3 functions that only report what is not provided (helper of [`export_fmi3!`]).
 #[doc(hidden)]
 #[macro_export]
@@ -83,33 +67,14 @@ macro_rules! export_fmi3 {
                 me::get_directional_derivative::<M>(instance, DirectionalArrays { unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity })
             }
             #[no_mangle]
-            pub extern "C" fn fmi3EnterContinuousTimeMode(instance: Fmi3Instance) -> Fmi3Status { me::enter_continuous_time_mode::<M>(instance) }
-            #[no_mangle]
             pub unsafe extern "C" fn fmi3CompletedIntegratorStep(instance: Fmi3Instance, _no_set_prior: bool, enter_event_mode: *mut bool,
                 terminate: *mut bool) -> Fmi3Status {
                 me::completed_integrator_step::<M>(instance, enter_event_mode, terminate)
             }
-            #[no_mangle]
-            pub extern "C" fn fmi3SetTime(instance: Fmi3Instance, time: f64) -> Fmi3Status { me::set_time::<M>(instance, time) }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetContinuousStates(instance: Fmi3Instance, x: *const f64, n: usize) -> Fmi3Status {
-                me::set_continuous_states::<M>(instance, x, n)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(instance: Fmi3Instance, dx: *mut f64, n: usize) -> Fmi3Status {
-                me::get_state_vector::<M>(instance, "fmi3GetContinuousStateDerivatives", StateVector::Derivatives, dx, n)
-            }
-            #[no_mangle]
-            pub extern "C" fn fmi3GetEventIndicators(instance: Fmi3Instance, _indicators: *mut f64, n: usize) -> Fmi3Status {
-                me::get_event_indicators::<M>(instance, n)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetContinuousStates(instance: Fmi3Instance, x: *mut f64, n: usize) -> Fmi3Status {
-                me::get_state_vector::<M>(instance, "fmi3GetContinuousStates", StateVector::States, x, n)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(instance: Fmi3Instance, nominals: *mut f64, n: usize) -> Fmi3Status {
-                me::get_state_vector::<M>(instance, "fmi3GetNominalsOfContinuousStates", StateVector::Nominals, nominals, n)
+            $crate::export_continuous_state_functions! {
+                instance: Fmi3Instance, status: Fmi3Status;
+                fmi3EnterContinuousTimeMode, fmi3SetTime, fmi3SetContinuousStates, fmi3GetContinuousStateDerivatives,
+                fmi3GetEventIndicators, fmi3GetContinuousStates, fmi3GetNominalsOfContinuousStates,
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(instance: Fmi3Instance, n: *mut usize) -> Fmi3Status {
@@ -191,7 +156,8 @@ macro_rules! export_fmi3 {
             pub unsafe extern "C" fn fmi3SetInt32(instance: Fmi3Instance, vr: *const u32, n_vr: usize, values: *const i32, n_values: usize) -> Fmi3Status {
                 f::set_int32::<M>(instance, vr, n_vr, values, n_values)
             }
-            $crate::fmi3_no_variables_of_type! {
+            $crate::export_no_variables_of_type! {
+                instance: Fmi3Instance, status: Fmi3Status, refuse: u::no_variables, after_values: (_n_values);
                 fmi3GetFloat32 / fmi3SetFloat32: f32,
                 fmi3GetInt8 / fmi3SetInt8: i8,
                 fmi3GetUInt8 / fmi3SetUInt8: u8,

@@ -64,6 +64,24 @@ fn overlaps<T>(vrs: &[u32], values: *const T) -> bool {
     start < references.end as usize && (references.start as usize) < end
 }
 
+/// `body` on the instance and the value references of `call`, once the call may run and the
+/// lengths are checked.
+///
+/// # Safety
+/// `vr` null or valid for `call.n_value_references` reads.
+#[inline(always)]
+unsafe fn with_references<M: Model, X>(
+    instance: *mut c_void,
+    call: &Call,
+    vr: *const u32,
+    body: impl FnOnce(&mut Handle<M, X>, &[u32]) -> Status,
+) -> Status {
+    guarded::<M, X>(instance, call.function, call.allowed, |handle| match call.references(handle, vr) {
+        Ok(vrs) => body(handle, vrs),
+        Err(status) => status,
+    })
+}
+
 /// # Safety
 /// `vr` and `value` null or valid for the lengths in `call`.
 #[inline(always)]
@@ -74,11 +92,7 @@ pub unsafe fn get_values<M: Model, X, T: Copy>(
     value: *mut T,
     convert: impl Fn(f64) -> T,
 ) -> Status {
-    guarded::<M, X>(instance, call.function, call.allowed, |handle| {
-        let vrs = match call.references(handle, vr) {
-            Ok(vrs) => vrs,
-            Err(status) => return status,
-        };
+    with_references::<M, X>(instance, call, vr, |handle, vrs| {
         // The values are written straight into the caller's array, while the references are
         // still being read: one array passed as both is read out first, as before.
         if overlaps(vrs, value) {
@@ -131,11 +145,7 @@ pub unsafe fn set_values<M: Model, X, T: Copy>(
     value: *const T,
     convert: impl Fn(T) -> f64,
 ) -> Status {
-    guarded::<M, X>(instance, call.function, call.allowed, |handle| {
-        let vrs = match call.references(handle, vr) {
-            Ok(vrs) => vrs,
-            Err(status) => return status,
-        };
+    with_references::<M, X>(instance, call, vr, |handle, vrs| {
         let core = &mut handle.core;
         let input = match slice(core, call.function, "values", call.count_name, value, vrs.len()) {
             Ok(input) => input,

@@ -6,6 +6,8 @@
 
 pub mod access;
 pub mod core;
+pub mod export_model_exchange;
+pub mod export_no_variables;
 pub mod export_state;
 pub mod handle;
 pub mod logger;

@@ -83,17 +83,8 @@ pub struct ControllerSettings {
     pub input_timing: bool,
 }
 
-/// The FMU's defaults: the parameters at their declared start values.
-impl Default for ControllerSettings {
-    fn default() -> Self {
-        settings(&START_VALUES).expect("the declared start values are valid parameters")
-    }
-}
-
 /// The typed parameters from a values array; at [`START_VALUES`] they are the FMU's defaults.
-pub fn settings(values: &[f64]) -> Result<ControllerSettings, String> {
-    variables::typed_parameters(values)
-}
+pub use variables::typed_parameters as settings;
 
 /// The law's parameters from a values array; at [`START_VALUES`] they are
 /// [`ControllerParams::default`], the FMU's defaults.

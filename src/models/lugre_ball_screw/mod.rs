@@ -53,18 +53,9 @@ pub struct PlantParameters {
     pub integrator_tolerance: f64,
 }
 
-/// The FMU's defaults: the parameters at their declared start values.
-impl Default for PlantParameters {
-    fn default() -> Self {
-        plant_parameters(&START_VALUES).expect("the declared start values convert")
-    }
-}
-
 /// The typed parameters from a values array (unchecked but for the integers); at
 /// [`START_VALUES`] they are the FMU's defaults.
-pub fn plant_parameters(values: &[f64]) -> Result<PlantParameters, String> {
-    variables::typed_parameters(values)
-}
+pub use variables::typed_parameters as plant_parameters;
 
 impl LuGreBallScrew {
     /// Encoder reading: q rounded down to a whole count of `2*pi/encoder_counts`.
