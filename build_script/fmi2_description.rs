@@ -1,4 +1,5 @@
-// Renders modelDescription.xml (FMI 2.0 Co-Simulation) from a model's variable table.
+// Renders modelDescription.xml (FMI 2.0: Co-Simulation, and Model Exchange where the model declares
+// it) from a model's variable table.
 // Included by build.rs; the rendered text is embedded in the library, so the XML and
 // the binary come from the same declaration.
 

@@ -1,6 +1,7 @@
-// Renders modelDescription.xml (FMI 3.0 Co-Simulation) from the same variable table as the
-// FMI 2.0 one: the same names, value references, units, start values and bounds, plus the
-// independent variable `time` that FMI 3.0 requires (section 2.4.7.4). Included by build.rs.
+// Renders modelDescription.xml (FMI 3.0: Co-Simulation, and Model Exchange where the model
+// declares it) from the same variable table as the FMI 2.0 one: the same names, value
+// references, units, start values and bounds, plus the independent variable `time` that FMI 3.0
+// requires (section 2.4.7.4). Included by build.rs.
 
 use crate::description_parts::*;
 use crate::variables::{ModelInfo, VarType};

@@ -8,7 +8,7 @@ use super::state;
 use super::types::*;
 use crate::instance::access::{self, Call};
 use crate::instance::core::Core;
-use crate::instance::handle::{guarded, Handle};
+use crate::instance::handle::{guarded, token_matches, Handle};
 use crate::instance::phase::{Api, Interface, Phase, Phases};
 use crate::instance::state_calls::StateCalls;
 use crate::instance::status::Status;
@@ -78,14 +78,7 @@ pub unsafe fn instantiate<M: Model>(
                 return std::ptr::null_mut();
             }
         };
-        let given = if guid.is_null() { None } else { CStr::from_ptr(guid).to_str().ok() };
-        if given != Some(M::GUID) {
-            logger.error(&format!(
-                "fmi2Instantiate: GUID {} does not match {} of this binary ({}): modelDescription.xml and binary are from different builds",
-                given.unwrap_or("(NULL or not UTF-8)"),
-                M::GUID,
-                M::INFO.model_identifier
-            ));
+        if !token_matches::<M>(&logger, "fmi2Instantiate", "GUID", guid, M::GUID) {
             return std::ptr::null_mut();
         }
         logger.event(&format!("instantiated {} for {}", M::INFO.model_identifier, interface.name()));

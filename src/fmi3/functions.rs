@@ -2,14 +2,14 @@
 //! over the version-neutral core ([`crate::instance`]). `export_fmi3!` wraps each in an
 //! `extern "C"` symbol; [`super::unsupported`] holds the ones this FMU does not provide.
 
-use std::ffi::{c_char, CStr};
+use std::ffi::c_char;
 use std::panic::catch_unwind;
 
 use super::state;
 use super::types::*;
 use crate::instance::access::{self, Call};
 use crate::instance::core::Core;
-use crate::instance::handle::{guarded, Handle};
+use crate::instance::handle::{guarded, token_matches, Handle};
 use crate::instance::phase::{Api, Interface, Phase, Phases};
 use crate::instance::state_calls::StateCalls;
 use crate::instance::status::Status;
@@ -83,14 +83,7 @@ unsafe fn instantiate<M: Model>(function: &str, interface: Interface, args: Inst
             logger.error(&format!("{function}: instanceName is NULL"));
             return std::ptr::null_mut();
         }
-        let given = if args.instantiation_token.is_null() { None } else { CStr::from_ptr(args.instantiation_token).to_str().ok() };
-        if given != Some(M::INSTANTIATION_TOKEN) {
-            logger.error(&format!(
-                "{function}: instantiationToken {} does not match {} of this binary ({}): modelDescription.xml and binary are from different builds",
-                given.unwrap_or("(NULL or not UTF-8)"),
-                M::INSTANTIATION_TOKEN,
-                M::INFO.model_identifier
-            ));
+        if !token_matches::<M>(&logger, function, "instantiationToken", args.instantiation_token, M::INSTANTIATION_TOKEN) {
             return std::ptr::null_mut();
         }
         // Section 2.3.1: only variables with intermediateUpdate = "true" may be required; there are none.

@@ -1,7 +1,7 @@
-//! FMI 3.0 Co-Simulation: the C types and functions of FMI 3.0 over the version-neutral
-//! instance core ([`crate::instance`]).
+//! FMI 3.0, Co-Simulation and Model Exchange: the C types and functions of FMI 3.0 over the
+//! version-neutral instance core ([`crate::instance`]).
 //!
-//! [`functions`] and [`dependencies`] hold what the FMU provides, [`unsupported`] what it
+//! [`functions`], [`model_exchange`] and [`dependencies`] hold what the FMU provides, [`unsupported`] what it
 //! reports as not provided; [`export_fmi3!`](crate::export_fmi3) defines all 75 `extern "C"`
 //! symbols of fmi3Functions.h for one model.
 

@@ -151,3 +151,22 @@ pub unsafe fn set_debug_logging(core: &mut Core<impl Model>, function: &str, cou
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
     core.set_debug_logging(function, on, &names)
 }
+
+/// Whether `given`, the GUID (FMI 2.0) or instantiation token (FMI 3.0) an importer passed to
+/// `function` under the name `argument`, is this binary's; if not, the error says that the
+/// description and the binary are from different builds.
+///
+/// # Safety
+/// `given` null or a valid C string.
+pub unsafe fn token_matches<M: Model>(logger: &super::logger::Logger, function: &str, argument: &str, given: *const c_char, expected: &str) -> bool {
+    let given = if given.is_null() { None } else { CStr::from_ptr(given).to_str().ok() };
+    if given == Some(expected) {
+        return true;
+    }
+    logger.error(&format!(
+        "{function}: {argument} {} does not match {expected} of this binary ({}): modelDescription.xml and binary are from different builds",
+        given.unwrap_or("(NULL or not UTF-8)"),
+        M::INFO.model_identifier
+    ));
+    false
+}
