@@ -239,9 +239,11 @@ def test_identify_then_control_from_a_closed_loop_log(fmus):
     result = I.identify_then_control(budget=BUDGET)
     e = {k: r.metrics["rms_e"] for k, r in result["runs"].items()}
     assert e["case2_nominal"] > 100 * e["case1"]  # the mismatch the identification removes
-    assert result["ratio"] == pytest.approx(e["case2_identified"] / e["case1"])
     # The target: within 1.5x of case 1 (1.32x; 2.11x before the steady rows' spans of
     # identify.ITC_STEADY_SPANS: docs/identification.md, "Identify, then control").
     assert e["case2_identified"] <= 1.5 * e["case1"], e
     md = I.identify_then_control_markdown(result, 40.0)
     assert "closed-loop log" in md and "T_offset" in md
+    # The ratio returned is the one the table reports for the identified model.
+    row = next(line for line in md.splitlines() if "case 2, identified model" in line)
+    assert f"{result['ratio']:.2f}" in row, row

@@ -6,8 +6,8 @@ controller's default computation_delay = 0 (direct feedthrough) the controller e
 from the q, qdot of t_{k-1} and u reaches the plant one step later than with our Gauss-Seidel
 helper (cosim.closed_loop's default): the loop it runs is cosim.closed_loop(..., scheme="jacobi").
 
-libcosim keeps time in integer nanoseconds and hands doStep t_k = (k*4e6)/1e9 and
-h_k = t_{k+1} - t_k in double, which differ from cosim's k*0.004 and 0.004 in the last bits. The
+libcosim keeps time in integer nanoseconds and hands doStep t_k = (k*h_ns)/1e9 and
+h_k = t_{k+1} - t_k in double, which differ from cosim's k*h and h in the last bits. The
 Jacobi loop on that time grid reproduces libcosim bit for bit; against cosim.closed_loop(scheme=
 "jacobi") on its own grid the traces agree to rounding as long as the loop stays bounded.
 
@@ -38,6 +38,7 @@ import numpy as np
 import pytest
 
 from cosim import closed_loop
+from cosim.fmu import DEFAULT_STEP
 from cosim.loop import CONTROLLER_FMU, CONTROLLER_OUTPUTS, PLANT_FMU, PLANT_OUTPUTS, case_parameters
 
 from libcosimpy.CosimEnums import CosimVariableType
@@ -47,8 +48,8 @@ from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
 MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR"}
-STOP, STEP = 40.0, 0.004
-STEP_NS = 4_000_000
+STOP, STEP = 40.0, DEFAULT_STEP
+STEP_NS = round(STEP * 1e9)  # libcosim's step, in integer nanoseconds
 N = 10_000  # communication steps in 40 s
 
 log_output_level(CosimLogLevel.ERROR)
@@ -269,6 +270,14 @@ def test_print_claims_per_master(gs_runs, lc_runs, lc_d0_runs):
         print(f"max|du| after 1 s (<= 0.05) {MODES[k[0]]:<8} case {k[1]}  "
               f"{table['gs']['max du after 1 s'][k]:9.3g} {table['lc1']['max du after 1 s'][k]:12.3g} "
               f"{table['lc0']['max du after 1 s'][k]:12.3g}")
+    # The paper's claims hold under both masters that keep the loop's order (Gauss-Seidel, and
+    # libcosim with computation_delay = 1), and fail under libcosim with direct feedthrough.
+    required = {"case1 SMC/SOB": 35, "case1 SMC/RFNR": 35, "case2 RMS SOB/RFNR": 10}
+    for name in ("gs", "lc1"):
+        for key, need in required.items():
+            assert table[name][key] >= need, (name, key, table[name][key])
+        assert max(table[name]["max du after 1 s"].values()) <= 0.05, (name, table[name]["max du after 1 s"])
+    assert all(table["lc0"][key] < need for key, need in required.items()), table["lc0"]
 
 
 # ---------------------------------------------------------------- computation_delay = 0: the limitation
