@@ -44,7 +44,7 @@ fn main() {
     let name = CString::new("bench").unwrap();
     let guid = CString::new(FrictionController::GUID).unwrap();
     let callbacks = Fmi2CallbackFunctions::silent();
-    let h = 0.004;
+    let h = frictionfmu::models::friction_controller::INFO.default_experiment.step_size;
     let steps = 5000;
     let measurements = recorded_measurements(steps, h);
     let mut per_step = Vec::new();

@@ -6,6 +6,7 @@ import time
 from pathlib import Path
 
 from cosim import closed_loop
+from cosim.fmu import DEFAULT_STEP
 
 ROOT = Path(__file__).resolve().parents[1]
 PAIRS = {
@@ -19,7 +20,7 @@ def best_of(pair, rounds=7):
     times = []
     for _ in range(rounds):
         start = time.perf_counter()
-        closed_loop(stop=20.0, step=0.004, mode=2, plant_fmu=plant, controller_fmu=controller)
+        closed_loop(stop=20.0, step=DEFAULT_STEP, mode=2, plant_fmu=plant, controller_fmu=controller)
         times.append(time.perf_counter() - start)
     times.sort()
     return times[0], times[len(times) // 2]

@@ -22,10 +22,11 @@ import numpy as np
 
 from cosim import excitation as X
 from cosim import identify as I
+from cosim.fmu import DEFAULT_STEP
 from cosim.identify_closed_loop import run_closed_loop
 
 # (name, sample period, length [s], closed_loop_design arguments, target [s])
-CASES = (("60 s at 4 ms", 0.004, 60.0, {}, 60.0),
+CASES = (("60 s at 4 ms", DEFAULT_STEP, 60.0, {}, 60.0),
          ("28 s at 1 ms", 0.001, 30.0, {"segments": 8, "hold": 0.45}, 120.0))
 
 

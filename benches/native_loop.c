@@ -5,8 +5,9 @@
  * with the work they do (a 4 ms plant step, a controller sample). Prints the median and minimum
  * ns per step over ROUNDS rounds of STEPS steps (20 s each), and a checksum of the trajectory.
  *
- * usage: native_loop 2|3 PLANT_SO PLANT_TOKEN CTRL_SO CTRL_TOKEN  PQ PQDOT PU  CQ CQDOT CU
- * (the value references of plant q, qdot, u and controller q, qdot, u). */
+ * usage: native_loop 2|3 PLANT_SO PLANT_TOKEN CTRL_SO CTRL_TOKEN  PQ PQDOT PU  CQ CQDOT CU  H
+ * (the value references of plant q, qdot, u and controller q, qdot, u, and the communication
+ * step: the controller's DefaultExperiment stepSize, read by the caller). */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -16,7 +17,7 @@
 
 #define ROUNDS 7
 #define STEPS 5000
-#define H 0.004
+static double H; /* the communication step, from the command line */
 
 typedef unsigned int vr_t;
 
@@ -122,7 +123,8 @@ static int by_value(const void *a, const void *b) {
 }
 
 int main(int argc, char **argv) {
-    if (argc != 12) { fprintf(stderr, "usage: see the header of native_loop.c\n"); return 1; }
+    if (argc != 13) { fprintf(stderr, "usage: see the header of native_loop.c\n"); return 1; }
+    H = strtod(argv[12], NULL);
     int version = atoi(argv[1]);
     vr_t plant_out[2] = {(vr_t)atoi(argv[6]), (vr_t)atoi(argv[7])}, plant_in[1] = {(vr_t)atoi(argv[8])};
     vr_t ctrl_in[2] = {(vr_t)atoi(argv[9]), (vr_t)atoi(argv[10])}, ctrl_out[1] = {(vr_t)atoi(argv[11])};
@@ -149,7 +151,7 @@ int main(int argc, char **argv) {
         dlclose(ctrl.lib);
     }
     qsort(per_step, ROUNDS, sizeof per_step[0], by_value);
-    printf("FMI %d native closed loop (SOB+RFNR, 4 ms, %d steps x %d rounds): median %.0f ns per step, min %.0f ns; checksum of u %.17g\n",
-           version, STEPS, ROUNDS, per_step[ROUNDS / 2], per_step[0], checksum / ROUNDS);
+    printf("FMI %d native closed loop (SOB+RFNR, %g ms, %d steps x %d rounds): median %.0f ns per step, min %.0f ns; checksum of u %.17g\n",
+           version, H * 1e3, STEPS, ROUNDS, per_step[ROUNDS / 2], per_step[0], checksum / ROUNDS);
     return 0;
 }

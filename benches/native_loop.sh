@@ -12,7 +12,8 @@ cd "$(dirname "$0")/.."
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 gcc -O2 -Wall -Wextra -o "$work/native_loop" benches/native_loop.c -ldl
-# Per version: unzip both FMUs and read binary path, token/GUID and value references.
+# Per version: unzip both FMUs and read binary path, token/GUID, value references and the
+# communication step (the controller's DefaultExperiment).
 args() {
     python3 - "$1" "$work/v$1${2:+b}" "${2:-dist}" <<'PY'
 import sys, zipfile, xml.etree.ElementTree as ET
@@ -26,8 +27,9 @@ for fmu, names in (("LuGreBallScrew", ("q", "qdot", "u")), ("FrictionController"
     vrs = {v.get("name"): v.get("valueReference") for v in root.iter() if v.get("valueReference") and v.get("name")}
     words += [f"{out}/{fmu}/binaries/{platform}/{fmu}.so", token]
     words.append(" ".join(vrs[n] for n in names))
+    step = root.find("DefaultExperiment").get("stepSize")
 plant_so, plant_token, plant_vrs, ctrl_so, ctrl_token, ctrl_vrs = words
-print(version, plant_so, plant_token, ctrl_so, ctrl_token, plant_vrs, ctrl_vrs)
+print(version, plant_so, plant_token, ctrl_so, ctrl_token, plant_vrs, ctrl_vrs, step)
 PY
 }
 a2=$(args 2); a3=$(args 3)

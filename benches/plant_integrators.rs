@@ -18,7 +18,8 @@ use frictionfmu::plant::{BallScrew, DrivenShaft};
 #[global_allocator]
 static GLOBAL: common::Counting = common::Counting;
 
-const CALL: f64 = 0.004;
+/// One call: the plant's declared communication step.
+const CALL: f64 = frictionfmu::models::lugre_ball_screw::INFO.default_experiment.step_size;
 const CALLS: usize = 5000; // 20 s
 const ROUNDS: usize = 9;
 

@@ -30,7 +30,7 @@ fn bench(profile: &str, torque: fn(f64) -> f64) {
     let name = CString::new("bench").unwrap();
     let guid = CString::new(LuGreBallScrew::GUID).unwrap();
     let callbacks = Fmi2CallbackFunctions::silent();
-    let h = 0.004;
+    let h = frictionfmu::models::lugre_ball_screw::INFO.default_experiment.step_size;
     let steps = 5000; // one 20 s period of the paper's experiment
     let mut per_step = Vec::new();
     let mut allocations_per_step = 0.0;

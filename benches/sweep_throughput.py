@@ -32,6 +32,7 @@ from pathlib import Path
 
 from cosim import spec as SP
 from cosim import sweep as SW
+from cosim.fmu import DEFAULT_STEP
 from cosim.loop import CONTROLLER_FMU, PLANT_FMU
 from cosim.sweep_native import BatchProcess, binary, run_batch_native, run_line
 from cosim.sweep_worker import Pair, metrics, run_batch, sha256
@@ -66,10 +67,10 @@ def serial_rate(engine: str, n: int) -> tuple[float, float]:
     if engine == "fmpy":
         pair = Pair(str(PLANT_FMU), str(CONTROLLER_FMU))
         try:
-            pair.run(2, {}, {}, 0.1, 0.004)
+            pair.run(2, {}, {}, 0.1, DEFAULT_STEP)
             t0, c0 = time.perf_counter(), time.process_time()
             for j in jobs:
-                t, e, u = pair.run(2, j["plant"], j["ctrl"], 20.0, 0.004, j["steps"], j["position_output"])
+                t, e, u = pair.run(2, j["plant"], j["ctrl"], 20.0, DEFAULT_STEP, j["steps"], j["position_output"])
                 metrics(t, e, u, du)
             return n / (time.perf_counter() - t0), n / (time.process_time() - c0)
         finally:

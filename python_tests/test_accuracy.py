@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import fmu_helpers as H
+from cosim.fmu import DEFAULT_STEP
 from lugre_reference import CANUDAS, CASE2, PAPER, simulate_zoh
 
 STATES = ("q", "qdot", "z")
@@ -54,7 +55,7 @@ def test_paper_sets_against_radau(unzipdir, md, profile, case, params, scale):
     """Paper set and case 2, 20 s at 4 ms: max |q - q_ref| <= 1e-8 rad.
     Case 2 with the profile as is stays in pre-sliding (|u| below its T_s); with the torque doubled
     it goes through stick, slip and reversals like the paper set."""
-    h, n = 0.004, 5000
+    h, n = DEFAULT_STEP, 5000
     u = scale * PROFILES[profile](np.arange(n) * h)
     ref = simulate_zoh(params, u, h, method="Radau", rtol=1e-10, atol=1e-14)
     abs_err, _, reversals = compare(f"{case} x{scale:g} {profile}", run_fmu(unzipdir, md, params, u, h), ref)
@@ -96,7 +97,7 @@ def test_canudas_reference_lsoda_agrees_with_radau():
 def test_runaway(unzipdir, md):
     """Paper set, u = 3 N.m held for 20 s: the shaft runs away to ~57 rad/s, where the bristle
     equation is stiff (|qdot|/g ~ 5.6e4 1/s). Finite, and rel error in q < 1e-8."""
-    h, n = 0.004, 5000
+    h, n = DEFAULT_STEP, 5000
     u = np.full(n, 3.0)
     ref = simulate_zoh(PAPER, u, h, method="Radau", rtol=1e-10, atol=1e-14)
     fmu = run_fmu(unzipdir, md, PAPER, u, h)
@@ -108,7 +109,7 @@ def test_runaway(unzipdir, md):
 def test_integrator_tolerance_parameter_is_used(unzipdir, md):
     """integrator_tolerance is wired: tightening it does not hurt, loosening it costs accuracy
     (within reason), every setting stays finite. Paper set, 10 s of the 0.1 Hz profile."""
-    h, n = 0.004, 2500
+    h, n = DEFAULT_STEP, 2500
     u = PROFILES["sin0.1Hz"](np.arange(n) * h)
     ref = simulate_zoh(PAPER, u, h, method="Radau", rtol=1e-10, atol=1e-14)
     err = {}

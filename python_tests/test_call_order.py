@@ -16,9 +16,10 @@ import pytest
 
 import fmu_helpers as H
 from cosim import closed_loop
+from cosim.fmu import declared
 
 MODES = {0: "SMC", 1: "SOB", 2: "SOB+RFNR"}
-SP = 0.004  # the controller's sample_period (default)
+SP = float(declared("FrictionController").vars["sample_period"].start)  # the controller's default
 CTRL_IN = ("q", "qdot")
 
 

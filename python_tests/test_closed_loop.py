@@ -82,7 +82,7 @@ def test_beta_outside_window_is_detected(mode):
 def test_quarter_communication_step_gives_the_same_loop():
     """States advance once per sample_period, so h = Ts/4 reproduces h = Ts at the samples,
     and u changes only at sample instants."""
-    coarse = closed_loop(stop=4.0, step=0.004, mode=2)
+    coarse = closed_loop(stop=4.0, step=STEP, mode=2)
     fine = closed_loop(stop=4.0, step=0.001, mode=2)
     u_fine = fine["ctrl.u"]
     assert np.max(np.abs(fine["ctrl.u"][::4] - coarse["ctrl.u"])) < 1e-9

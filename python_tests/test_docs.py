@@ -124,13 +124,14 @@ def _agrees(value: float, printed: str) -> bool:
 def test_readme_results_table_is_what_the_fmus_give(fmu_loader):
     fmu_loader("LuGreBallScrew"), fmu_loader("FrictionController")   # a clear failure if not built
     from cosim import closed_loop, run_metrics
+    from cosim.fmu import DEFAULT_STEP
     modes = {"SMC": 0, "SOB": 1, "SOB+RFNR": 2}
     columns = {"RMS e": "rms_e", "peak e": "peak_e", "RMS e, 20-40 s": "rms_e_last",
                "peak e, 20-40 s": "peak_e_last", "RMS(z - z_hat)/RMS(z)": "rms_z_err_rel",
                "max du after 1 s": "peak_du_after_1s"}
     wrong = []
     for row in _results_table():
-        metrics = run_metrics(closed_loop(stop=40.0, step=0.004, mode=modes[row["mode"]], case=int(row["case"])))
+        metrics = run_metrics(closed_loop(stop=40.0, step=DEFAULT_STEP, mode=modes[row["mode"]], case=int(row["case"])))
         for column, key in columns.items():
             if not _agrees(metrics[key], row[column]):
                 wrong.append(f"case {row['case']} {row['mode']} {column}: README {row[column]}, run {metrics[key]:.4g}")

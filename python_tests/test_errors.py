@@ -10,6 +10,8 @@ import pytest
 import fmu_helpers as H
 from cosim import fmu as F
 
+STEP = F.DEFAULT_STEP
+
 NAN, INF = float("nan"), float("inf")
 REAL_PARAMS = ["J", "sigma0", "sigma1", "sigma2", "T_c", "T_s", "qdot_s", "stribeck_exponent",
                "q0", "qdot0", "z0", "integrator_tolerance"]
@@ -65,7 +67,7 @@ def test_bad_parameter_is_refused_with_message_then_recovers(unzipdir, md, name,
         start = int(v.start) if v.type == "Integer" else float(v.start)
         assert _set(s, v, start) == H.OK, s.log.dump()
         assert s.raw("fmi2ExitInitializationMode") == H.OK, s.log.dump()
-        assert s.raw_do_step(0.0, 0.004) == H.OK, s.log.dump()
+        assert s.raw_do_step(0.0, STEP) == H.OK, s.log.dump()
     finally:
         s.close()
 
@@ -77,7 +79,7 @@ def test_non_finite_input_is_an_error_and_state_stays_finite(unzipdir, md, name,
     vr_q = [vs[n].valueReference for n in ("q", "qdot", "z")]
     s = H.initialized_slave(unzipdir, md)
     try:
-        h = 0.004
+        h = STEP
         t = 0.0
         s.setReal([vs["u"].valueReference], [0.3])
         for k in range(50):
@@ -112,7 +114,7 @@ def _init(s):
 
 def _stepped(s):
     _init(s)
-    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.004)
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
 
 
 def _terminated(s):
@@ -126,7 +128,7 @@ def _in_init(s):
 
 
 def _with_stop_time(s):
-    s.setupExperiment(startTime=0.0, stopTime=0.008)
+    s.setupExperiment(startTime=0.0, stopTime=2 * STEP)
     s.enterInitializationMode()
     s.exitInitializationMode()
 
@@ -142,8 +144,8 @@ def _set_int_param(fmu):
 
 
 WRONG_STATE = {
-    "doStep before init": (lambda s: None, lambda s: s.raw_do_step(0.0, 0.004)),
-    "doStep in initialization mode": (_in_init, lambda s: s.raw_do_step(0.0, 0.004)),
+    "doStep before init": (lambda s: None, lambda s: s.raw_do_step(0.0, STEP)),
+    "doStep in initialization mode": (_in_init, lambda s: s.raw_do_step(0.0, STEP)),
     "exitInitializationMode twice": (_init, lambda s: s.raw("fmi2ExitInitializationMode")),
     "exitInitializationMode before enter": (lambda s: _setup(s), lambda s: s.raw("fmi2ExitInitializationMode")),
     "enterInitializationMode twice": (_in_init, lambda s: s.raw("fmi2EnterInitializationMode")),
@@ -152,14 +154,14 @@ WRONG_STATE = {
     "set fixed Real parameter after init": (_init, _set_real_param),
     "set fixed Integer parameter after init": (_init, _set_int_param),
     "doStep h = 0": (_init, lambda s: s.raw_do_step(0.0, 0.0)),
-    "doStep h < 0": (_init, lambda s: s.raw_do_step(0.0, -0.004)),
+    "doStep h < 0": (_init, lambda s: s.raw_do_step(0.0, -STEP)),
     "doStep h = nan": (_init, lambda s: s.raw_do_step(0.0, NAN)),
     "doStep h = inf": (_init, lambda s: s.raw_do_step(0.0, INF)),
-    "doStep at a past time": (_stepped, lambda s: s.raw_do_step(0.0, 0.004)),
-    "doStep at a future time": (_stepped, lambda s: s.raw_do_step(0.008, 0.004)),
-    "doStep at t = nan": (_init, lambda s: s.raw_do_step(NAN, 0.004)),
-    "doStep beyond stopTime": (_with_stop_time, lambda s: s.raw_do_step(0.0, 0.012)),
-    "doStep after terminate": (_terminated, lambda s: s.raw_do_step(0.004, 0.004)),
+    "doStep at a past time": (_stepped, lambda s: s.raw_do_step(0.0, STEP)),
+    "doStep at a future time": (_stepped, lambda s: s.raw_do_step(2 * STEP, STEP)),
+    "doStep at t = nan": (_init, lambda s: s.raw_do_step(NAN, STEP)),
+    "doStep beyond stopTime": (_with_stop_time, lambda s: s.raw_do_step(0.0, 3 * STEP)),
+    "doStep after terminate": (_terminated, lambda s: s.raw_do_step(STEP, STEP)),
 }
 # calls built from the FMU's own variables (value references differ between the FMUs)
 NEEDS_FMU = {"set fixed Real parameter after init", "set fixed Integer parameter after init"}
@@ -186,7 +188,7 @@ def test_wrong_state_call_names_the_function(fmu):
     """The message of a refused call names the fmi2 function and the instance's state."""
     s = H.new_slave(fmu.unzipdir, fmu.md, name=fmu.name)
     try:
-        assert s.raw_do_step(0.0, 0.004) == H.ERROR
+        assert s.raw_do_step(0.0, STEP) == H.ERROR
         assert any("fmi2DoStep" in m for m in s.log.errors()), s.log.dump()
     finally:
         s.freeInstance()

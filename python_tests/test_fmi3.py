@@ -12,6 +12,7 @@ from fmpy.validation import validate_fmu
 
 import fmu_helpers as H
 from cosim import closed_loop
+from cosim.fmu import DEFAULT_STEP as STEP
 
 # Every function of fmi3Functions.h (FMI 3.0.2): common, Model Exchange, Co-Simulation and
 # Scheduled Execution.
@@ -109,8 +110,8 @@ def test_start_values_read_back_equal_the_xml(name):
 @pytest.mark.parametrize("delay", [0, 1])
 def test_closed_loop_equals_fmi2_bit_for_bit(mode, delay):
     values = {"computation_delay": delay}
-    fmi2 = closed_loop(stop=40.0, step=0.004, mode=mode, controller_values=values)
-    fmi3 = H.closed_loop_fmi3(stop=40.0, step=0.004, mode=mode, controller_values=values)
+    fmi2 = closed_loop(stop=40.0, step=STEP, mode=mode, controller_values=values)
+    fmi3 = H.closed_loop_fmi3(stop=40.0, step=STEP, mode=mode, controller_values=values)
     assert np.all(np.isfinite(fmi3["ctrl.u"]))
     for key, trace in fmi3.items():
         assert np.array_equal(trace, fmi2[key]), key
@@ -122,10 +123,10 @@ def test_event_mode_and_step_mode():
     inst = H.fmu3("LuGreBallScrew").instantiate(eventModeUsed=True)
     try:
         inst.initialize()
-        assert inst.raw_do_step(0.0, 0.004)[0] == H.ERROR  # still in Event Mode
+        assert inst.raw_do_step(0.0, STEP)[0] == H.ERROR  # still in Event Mode
         assert inst.updateDiscreteStates() == (False, False, False, False, False, 0.0)
         inst.enterStepMode()
-        assert inst.raw_do_step(0.0, 0.004) == (H.OK, False, False, False, 0.004)
+        assert inst.raw_do_step(0.0, STEP) == (H.OK, False, False, False, STEP)
         assert inst.raw("fmi3EnterEventMode") == H.OK
         inst.enterStepMode()
     finally:
@@ -144,7 +145,7 @@ def steps(inst, first, end):
     """doStep k = first .. end-1 at 4 ms; q and z after each step."""
     trace = []
     for k in range(first, end):
-        inst.doStep(k * 0.004, 0.004)
+        inst.doStep(k * STEP, STEP)
         trace.append(inst.getFloat64([inst.vr("q"), inst.vr("z")]))
     return trace
 
@@ -159,7 +160,7 @@ def test_fmu_state_round_trip_and_serialization():
         blob = inst.serializeFMUState(state)
         reference = steps(inst, 50, 100)
         inst.setFMUState(state)
-        assert inst.get("time") == 50 * 0.004
+        assert inst.get("time") == 50 * STEP
         again = steps(inst, 50, 100)
         assert again == reference
         inst.freeFMUState(state)
@@ -209,22 +210,22 @@ def test_error_paths_return_error_with_a_message():
         checks.append(("Int32 read of a Float64", inst.raw_get_int32([inst.vr("J")])[0], "not Integer"))
         checks.append(("set time", inst.raw_set_float64([inst.vr("time")], [1.0]), "independent"))
         checks.append(("non-finite", inst.raw_set_float64([inst.vr("J")], [float("nan")]), "not finite"))
-        checks.append(("wrong state", inst.raw_do_step(0.0, 0.004)[0], "InitializationMode"))
+        checks.append(("wrong state", inst.raw_do_step(0.0, STEP)[0], "InitializationMode"))
         checks.append(("no Float32 variables", inst.raw("fmi3GetFloat32", (c_uint32 * 1)(0), 1, (c_float * 1)(), 1), "no variables"))
         checks.append(("Model Exchange", inst.raw("fmi3EnterContinuousTimeMode"), "fmi3EnterContinuousTimeMode: illegal call sequence"))
         checks.append(("clocks", inst.raw("fmi3GetClock", (c_uint32 * 1)(0), 1, (c_bool * 1)()), "clocks"))
         inst.exitInitializationMode()
         checks.append(("NULL lastSuccessfulTime",
-                       inst.raw("fmi3DoStep", c_double(0.0), c_double(0.004), c_bool(False),
+                       inst.raw("fmi3DoStep", c_double(0.0), c_double(STEP), c_bool(False),
                                 byref(c_bool()), byref(c_bool()), byref(c_bool()), None), "NULL"))
-        checks.append(("communication point", inst.raw_do_step(1.0, 0.004)[0], "does not match"))
+        checks.append(("communication point", inst.raw_do_step(1.0, STEP)[0], "does not match"))
         for what, status, text in checks:
             assert status == H.ERROR, what
         errors = inst.log.errors()
         for what, _, text in checks:
             assert any(text in m for m in errors), f"{what}: no message with {text!r} in {errors}"
         # The refusals changed nothing: the instance still steps.
-        assert inst.raw_do_step(0.0, 0.004)[0] == H.OK
+        assert inst.raw_do_step(0.0, STEP)[0] == H.OK
     finally:
         inst.freeInstance()
 

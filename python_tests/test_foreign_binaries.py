@@ -52,7 +52,8 @@ def unpacked(tmp_path_factory):
         zipfile.ZipFile(archive).extractall(out / fmu)
         root = ET.parse(out / fmu / "modelDescription.xml").getroot()
         vrs = {v.get("name"): v.get("valueReference") for v in root.iter("ScalarVariable")}
-        fmus[fmu] = {"dir": out / fmu, "guid": root.get("guid"), "vrs": vrs}
+        fmus[fmu] = {"dir": out / fmu, "guid": root.get("guid"), "vrs": vrs,
+                     "step": root.find("DefaultExperiment").get("stepSize")}
     return out, fmus
 
 
@@ -76,7 +77,8 @@ def run_loop(unpacked, platform, mode):
         paths = ["Z:" + str(p).replace("/", "\\") for p in paths]
     vrs = [plant["vrs"][n] for n in ("q", "qdot", "z", "u")] + [ctrl["vrs"][n] for n in ("q", "qdot", "u", "mode")]
     command = [tool(c) if i == 0 else c for i, c in enumerate(spec["run"])] + [str(exe), str(paths[0]), plant["guid"],
-                                                                                str(paths[1]), ctrl["guid"], str(mode), *vrs]
+                                                                                str(paths[1]), ctrl["guid"], str(mode), *vrs,
+                                                                                ctrl["step"]]
     env = {**os.environ, "WINEDEBUG": "-all", "WINEPREFIX": str(out / "wine")}
     done = subprocess.run(command, capture_output=True, text=True, timeout=600, env=env)
     assert done.returncode == 0, f"{platform}: exit {done.returncode}: {done.stderr[-2000:]}"

@@ -8,10 +8,11 @@ import pytest
 from lugre_reference import CASE2, PAPER, simulate_zoh
 
 from cosim import lugre_sim as L
+from cosim.fmu import DEFAULT_STEP
 
 
 @pytest.mark.parametrize("params", [PAPER, CASE2], ids=["paper", "case2"])
-@pytest.mark.parametrize("h", [0.001, 0.004])
+@pytest.mark.parametrize("h", [0.001, DEFAULT_STEP])
 def test_ros2_against_radau(params, h):
     """2 s of stick-slip under a two-tone torque of +-2.3 T_s: within 1e-5 rad (6 % of a
     40000-count encoder's count) at 1 ms substeps, second order (2 x the substeps: ~4 x less)."""
@@ -29,7 +30,7 @@ def test_ros2_against_radau(params, h):
 
 
 def test_rows_are_independent_and_offset_adds_to_u():
-    h = 0.004
+    h = DEFAULT_STEP
     u = 0.15 * np.sin(np.arange(200) * h * 2 * np.pi)
     p = {**PAPER, "T_offset": 0.0}
     one = L.simulate(p, u[:, None], h, 0.0, 0.0, 0.0)[0][:, 0]
@@ -39,7 +40,7 @@ def test_rows_are_independent_and_offset_adds_to_u():
 
 
 def test_coulomb_viscous_sticks_and_slides():
-    h = 0.004
+    h = DEFAULT_STEP
     p = {"J": 0.25, "F_v": 0.05, "F_c": 0.1, "T_offset": 0.0}
     q = L.simulate_cv(p, np.full((250, 2), [0.09, 0.2]), h, 0.0, 0.0)
     assert np.all(q[:, 0] == 0.0)  # below F_c: stays at rest

@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 import fmu_helpers as H
+from cosim.fmu import DEFAULT_STEP
 from lugre_reference import CASE2
 
-H_STEP, N = 0.004, 2000
+H_STEP, N = DEFAULT_STEP, 2000
 T = np.arange(N) * H_STEP
 
 # Per FMU: two parameter sets and two deterministic input traces that make the runs differ.

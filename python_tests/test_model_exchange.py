@@ -313,13 +313,13 @@ def test_state_machine_refusals(me):
     if me.version == "fmi2":
         assert me.raw("NewDiscreteStates", byref(fmi2EventInfo())) == H.ERROR
         do_step = c_symbol(me.fmu, "fmi2DoStep", (c_void_p, c_double, c_double, c_int))
-        assert do_step(me.fmu.component, 0.0, 0.004, 0) == H.ERROR
+        assert do_step(me.fmu.component, 0.0, F.DEFAULT_STEP, 0) == H.ERROR
     else:
         flags = [c_bool() for _ in range(5)]
         assert me.raw("UpdateDiscreteStates", *[byref(f) for f in flags], byref(c_double())) == H.ERROR
         do_step = c_symbol(me.fmu, "fmi3DoStep", (c_void_p, c_double, c_double, c_bool) + (c_void_p,) * 4)
         outs = [c_bool(), c_bool(), c_bool(), c_double()]
-        assert do_step(me.fmu.component, 0.0, 0.004, False, *[byref(o) for o in outs]) == H.ERROR
+        assert do_step(me.fmu.component, 0.0, F.DEFAULT_STEP, False, *[byref(o) for o in outs]) == H.ERROR
     assert me.raw("SetTime", c_double(float("nan"))) == H.ERROR
     assert any("illegal call sequence" in m for m in me.errors())
     # Event Mode and back, then set states and read them.

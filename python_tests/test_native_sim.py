@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from cosim import spec as SP
+from cosim.fmu import DEFAULT_STEP as STEP
 from cosim.loop import CONTROLLER_FMU, PLANT_FMU, ROOT, closed_loop
 from cosim.metrics import tracking_error
 from cosim.sweep_native import build
@@ -64,10 +65,10 @@ def assert_traces_equal(native: dict, ref: dict, columns=None):
 @pytest.mark.parametrize("order", ORDERS)
 def test_traces_equal_closed_loop_bit_for_bit_for_each_ordering(tmp_path, order):
     out = tmp_path / "trace.csv"
-    p = sim("--stop", 3, "--step", 0.004, "--set", "ctrl.mode=2", "--order", order, "--out", out)
+    p = sim("--stop", 3, "--step", STEP, "--set", "ctrl.mode=2", "--order", order, "--out", out)
     assert p.returncode == 0, p.stderr
     native = read_trace(out)
-    ref = closed_loop(stop=3.0, step=0.004, mode=2, scheme=order)
+    ref = closed_loop(stop=3.0, step=STEP, mode=2, scheme=order)
     assert len(native["time"]) == 751
     assert_traces_equal(native, ref)
     s = summary(p)
@@ -79,7 +80,7 @@ def test_plant_first_with_the_controllers_input_timing_equals_closed_loop(tmp_pa
     out = tmp_path / "trace.csv"
     p = sim("--stop", 2, "--set", "ctrl.mode=2", "--set", "ctrl.input_timing=1", "--order", "plant-first", "--out", out)
     assert p.returncode == 0, p.stderr
-    ref = closed_loop(stop=2.0, step=0.004, mode=2, controller_values={"input_timing": 1}, order="plant-first")
+    ref = closed_loop(stop=2.0, step=STEP, mode=2, controller_values={"input_timing": 1}, order="plant-first")
     assert_traces_equal(read_trace(out), ref)
 
 
@@ -124,7 +125,7 @@ def test_fmi3_archives_run_and_equal_fmi2_and_fmpy(tmp_path, order):
     assert_traces_equal(native3, read_trace(out2))
     assert_traces_equal(read_trace(mixed), native3)
     # (cosim.closed_loop itself runs FMI 2.0 archives only: its loop steps through fmi2DoStep)
-    assert_traces_equal(native3, closed_loop(stop=2.0, step=0.004, mode=1, scheme=order))
+    assert_traces_equal(native3, closed_loop(stop=2.0, step=STEP, mode=1, scheme=order))
 
 
 # ---- errors -------------------------------------------------------------------------------------
@@ -206,11 +207,11 @@ def test_batch_runs_equal_the_fmpy_engine_metric_for_metric():
 
 
 def test_batch_records_failures_and_goes_on_with_a_fresh_pair():
-    lines = [{"id": 0, "stop": 1, "step": 0.004, "plant": {"T_c": 0.5}, "ctrl": {"mode": 1}},
-             {"id": 1, "stop": 1, "step": 0.004, "ctrl": {"mode": 1, "sample_period": -1.0}},
+    lines = [{"id": 0, "stop": 1, "step": STEP, "plant": {"T_c": 0.5}, "ctrl": {"mode": 1}},
+             {"id": 1, "stop": 1, "step": STEP, "ctrl": {"mode": 1, "sample_period": -1.0}},
              "this is not JSON",
-             {"id": 3, "stop": 1, "step": 0.004, "ctrl": {"mode": 1}, "colour": "red"},
-             {"id": 4, "stop": 1, "step": 0.004, "ctrl": {"mode": 1}, "connect": ["plant.q_meas=ctrl.q"]}]
+             {"id": 3, "stop": 1, "step": STEP, "ctrl": {"mode": 1}, "colour": "red"},
+             {"id": 4, "stop": 1, "step": STEP, "ctrl": {"mode": 1}, "connect": ["plant.q_meas=ctrl.q"]}]
     text = "\n".join(x if isinstance(x, str) else json.dumps(x) for x in lines) + "\n"
     p = sim("batch", stdin=text)
     assert p.returncode == 0, p.stderr
@@ -219,7 +220,7 @@ def test_batch_records_failures_and_goes_on_with_a_fresh_pair():
     assert [r["id"] for r in rows] == [0, 1, None, 3, 4]
     assert "T_c" in rows[0]["message"] and "sample_period" in rows[1]["message"]
     assert "not a JSON object" in rows[2]["message"] and "colour" in rows[3]["message"]
-    ref = closed_loop(stop=1.0, step=0.004, mode=1, position_output="q_meas")
+    ref = closed_loop(stop=1.0, step=STEP, mode=1, position_output="q_meas")
     assert rows[4]["rms_e"] == np.sqrt(np.mean(np.square(tracking_error(ref))))
 
 
@@ -299,7 +300,7 @@ def test_a_c_fmu_not_written_here_runs_as_the_plant(tmp_path):
             ctrl.set("qdot", 0.0)
             u.append(ctrl.get("u"))
             if k < len(native["time"]) - 1:
-                ctrl.doStep(t, 0.004)
+                ctrl.doStep(t, STEP)
     finally:
         ctrl.free()
     np.testing.assert_array_equal(native["ctrl.u"], u)

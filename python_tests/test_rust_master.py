@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from cosim import closed_loop
+from cosim.fmu import DEFAULT_STEP
 from cosim.loop import CONTROLLER_FMU, PLANT_FMU
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,7 +37,7 @@ def rust_traces(mode: int, case: int) -> dict:
 @pytest.mark.parametrize("mode", [0, 1, 2])
 def test_rust_master_matches_fmpy_bit_for_bit(mode, case):
     rust = rust_traces(mode, case)
-    py = closed_loop(stop=40.0, step=0.004, mode=mode, case=case)
+    py = closed_loop(stop=40.0, step=DEFAULT_STEP, mode=mode, case=case)
     assert len(rust["time"]) == len(py["time"]) == 10001
     worst = {name: float(np.max(np.abs(rust[name] - py[name]))) for name in rust}
     print(f"\nmode {mode} case {case}: max |rust - fmpy| = {max(worst.values()):.3e} "

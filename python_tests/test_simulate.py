@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
+from cosim.fmu import DEFAULT_STEP
+
 OUTPUTS = ["q", "qdot", "z", "T_f", "q_meas"]
-H_STEP = 0.004
+H_STEP = DEFAULT_STEP
 
 
 def table(**columns):
@@ -32,7 +34,7 @@ def step_input(amplitude, t_step=1.0, t_end=20.0):
 
 def test_default_experiment_runs_finite_and_rests(unzipdir, md):
     # start/stop from the DefaultExperiment (0..20 s); fmpy would coarsen the output interval
-    # to <= 1000 points, so pass the declared step (0.004 s) explicitly.
+    # to <= 1000 points, so pass the declared step explicitly.
     res = simulate_fmu(unzipdir, output=OUTPUTS, output_interval=float(md.defaultExperiment.stepSize))
     assert res["time"][0] == 0.0
     assert res["time"][-1] == pytest.approx(20.0, abs=1e-9)

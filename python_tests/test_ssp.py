@@ -22,7 +22,7 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd, read_ssv
 
 from cosim import closed_loop
-from cosim.fmu import start_values
+from cosim.fmu import DEFAULT_STEP, start_values
 from cosim.loop import ROOT, case_parameters
 from libcosimpy.CosimEnums import CosimVariableType
 from libcosimpy.CosimExecution import CosimExecution
@@ -146,7 +146,7 @@ def fmpy_grid(rows: int) -> np.ndarray:
     """simulate_ssp's communication points: time += step, accumulated in floating point."""
     grid = [0.0]
     for _ in range(rows):
-        grid.append(grid[-1] + 0.004)
+        grid.append(grid[-1] + DEFAULT_STEP)
     return np.array(grid)
 
 
@@ -162,7 +162,7 @@ def test_fmpy_runs_each_structure_as_the_standard_reads_it(tmp_path, case):
     applied = ParameterSet(name=f"read from {STRUCTURES[case]}", parameters=[
         Parameter(name=f"{component}.{name}", value=value)
         for component, parameters in values.items() for name, value in parameters.items()])
-    r = simulate_ssp(archive_with_default(STRUCTURES[case], tmp_path), stop_time=20.0, step_size=0.004,
+    r = simulate_ssp(archive_with_default(STRUCTURES[case], tmp_path), stop_time=20.0, step_size=DEFAULT_STEP,
                      parameter_set=applied)
     # fmpy records every connector after each step: row k holds the values at t_{k+1}. It starts
     # the connections at 0.0, not at the initial outputs, so it is not bit for bit the loop of
@@ -232,7 +232,7 @@ def test_libcosim_runs_each_structure_as_every_master_does(unpacked, case):
 def test_fmpy_simulate_ssp_with_each_parameter_set(unpacked, case, bound):
     # The fmpy recipe of docs/ssp.md: the system-level set, read from the archive.
     parameter_set = read_ssv(str(SSP), resource=f"resources/case{case}.ssv")
-    r = simulate_ssp(str(SSP), stop_time=20.0, step_size=0.004, parameter_set=parameter_set)
+    r = simulate_ssp(str(SSP), stop_time=20.0, step_size=DEFAULT_STEP, parameter_set=parameter_set)
     e = r["ctrl.q_d"] - r["plant.q"]
     rms = float(np.sqrt(np.mean(e**2)))
     du = float(np.max(np.abs(np.diff(r["ctrl.u"][r["time"] >= 1.0]))))

@@ -76,7 +76,7 @@ impl<M: Model> Drop for Instance<M> {
     }
 }
 
-const H: f64 = 0.004;
+const H: f64 = friction_controller::INFO.default_experiment.step_size;
 type Plant = Instance<LuGreBallScrew>;
 type Controller = Instance<FrictionController>;
 

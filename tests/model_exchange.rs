@@ -210,7 +210,7 @@ fn rk4_step_me(m: &mut LuGreBallScrew, values: &[f64], x: &mut [f64; 3], h: f64)
 
 #[test]
 fn cs_do_step_equals_integrating_the_me_derivatives() {
-    const H: f64 = 0.004;
+    const H: f64 = frictionfmu::models::lugre_ball_screw::INFO.default_experiment.step_size;
     const CALLS: usize = 5000; // 20 s
     const SUBSTEPS: usize = 4000; // 1 us
     for name in ["sin0.1Hz", "two-tone"] {

@@ -14,7 +14,8 @@ use nalgebra::SMatrix;
 use std::f64::consts::PI;
 
 const TOLERANCE: f64 = 1e-10;
-const CALL: f64 = 0.004;
+/// One call: the plant's declared communication step.
+const CALL: f64 = frictionfmu::models::lugre_ball_screw::INFO.default_experiment.step_size;
 const CALLS: usize = 5000; // 20 s
 /// RK4 sub-steps per 4 ms call: 1 µs.
 const REFERENCE_SUBSTEPS: usize = 4000;

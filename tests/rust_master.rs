@@ -32,7 +32,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 const STOP: f64 = 40.0;
-const STEP: f64 = 0.004;
+const STEP: f64 = frictionfmu::models::friction_controller::INFO.default_experiment.step_size;
 const MODES: [(i32, &str); 3] = [(0, "SMC"), (1, "SOB"), (2, "SOB+RFNR")];
 const PLANT_OUTPUTS: [&str; 5] = ["q", "qdot", "z", "T_f", "q_meas"];
 const CONTROLLER_OUTPUTS: [&str; 8] = ["u", "q_d", "e", "s", "z_hat", "T_z_hat", "T_d_hat", "U_hat"];

@@ -344,14 +344,15 @@ class Fuzzer(FmuStateMoves):
 
     def do_step(self, rng, inst, m, handles, log):
         fn = self.fmu.fn("step")
-        t, h, valid = m.time, rng.choice([0.004, 0.004, 0.004, 0.001, 0.002, 0.0001, 0.01, 0.1]), True
+        step = self.fmu.step  # the declared communication step, most often
+        t, h, valid = m.time, rng.choice([step, step, step, 0.001, 0.002, 0.0001, 0.01, 0.1]), True
         if rng.random() < 0.02:
             h = rng.choice([1.0, 5.0])
         r = rng.random()
         if r < 0.08:
-            h, valid = rng.choice([0.0, -0.004, NAN, INF, -0.0]), False
+            h, valid = rng.choice([0.0, -step, NAN, INF, -0.0]), False
         elif r < 0.16:
-            t, valid = rng.choice([m.time + 1.0, m.time - 0.004, NAN, m.time + 0.5]), False
+            t, valid = rng.choice([m.time + 1.0, m.time - step, NAN, m.time + 0.5]), False
         valid = valid and self._within_stop(m, t, h)
         s = inst.step(t, h, rng.random() < 0.5)
         self.record(fn, s, log, f"{fn}(t={t!r}, h={h!r}) [model t={m.time!r}]")
@@ -364,7 +365,7 @@ class Fuzzer(FmuStateMoves):
         ptrs = [byref(f) for f in flags] + [byref(last)]
         k = rng.randrange(4)
         ptrs[k] = None
-        s = inst.call("fmi3DoStep", m.time, 0.004, True, *ptrs)
+        s = inst.call("fmi3DoStep", m.time, self.fmu.step, True, *ptrs)
         self.record("fmi3DoStep", s, log, f"fmi3DoStep(t={m.time!r}, out-pointer {k} NULL)")
         self.expect("fmi3DoStep", m, s, False)
 
@@ -383,7 +384,7 @@ class Fuzzer(FmuStateMoves):
         s = inst.set_float(fmu.float_inputs, vals)
         self.record(set_, s, log, f"{set_}(inputs, {vals}) [Jacobi]")
         self.expect(set_, m, s, True)
-        h = rng.choice([0.004, 0.004, 0.001])
+        h = rng.choice([fmu.step, fmu.step, 0.001])
         if not self._within_stop(m, m.time, h):
             return
         t = m.time

@@ -464,7 +464,7 @@ def model_exchange_and_scheduled_execution(ctx):
                                             None, None, None)
     ctx.check(bool(c), "fmi3InstantiateCoSimulation with NULL logger and resource path returned NULL")
     if c:
-        ctx.check(fmu.lib.fmi3DoStep(c, 0.0, 0.004, True, None, None, None, None) == ERROR,
+        ctx.check(fmu.lib.fmi3DoStep(c, 0.0, fmu.step, True, None, None, None, None) == ERROR,
                   "fmi3DoStep with NULL out-pointers in Instantiated, NULL logger")
         fmu.lib.fmi3FreeInstance(c)
     me = fmu.key in T.MODEL_EXCHANGE_MODELS
@@ -481,7 +481,7 @@ def model_exchange_and_scheduled_execution(ctx):
                       f"modelDescription has {len(fmu.md.derivatives)} derivatives")
             records.clear()
             b, last = c_bool(), c_double()
-            ctx.check(fmu.lib.fmi3DoStep(c, 0.0, 0.004, True, byref(b), byref(b), byref(b), byref(last)) == ERROR
+            ctx.check(fmu.lib.fmi3DoStep(c, 0.0, fmu.step, True, byref(b), byref(b), byref(b), byref(last)) == ERROR
                       and any(s >= ERROR for _, s, _, _ in records),
                       f"fmi3DoStep on a Model Exchange instance: not Error with a message: {records}")
             fmu.lib.fmi3FreeInstance(c)

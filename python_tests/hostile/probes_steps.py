@@ -67,7 +67,7 @@ def five_second_step(ctx):
                 ctx.refused(inst, s, f"plant 5 s step u={u}")
             elif ctx.status(inst, s, {OK, WARNING}, f"plant 5 s step u={u}"):
                 _, big = inst.get_float(fmu.float_outputs)
-                small = plant_reference(fmu, u, 1250, 0.004)
+                small = plant_reference(fmu, u, 1250, 5.0 / 1250)  # the same 5 s in 1250 steps
                 names = [fmu.by_vr[v].name for v in fmu.float_outputs]
                 for name, a, b in zip(names, big, small):
                     if name == "T_f" or name == "z":
@@ -112,7 +112,7 @@ def many_tiny_steps(ctx):
             statuses.add(inst.step(k * h, h))
         ctx.check(statuses == {OK}, f"tiny steps statuses {statuses}")
         _, tiny = inst.get_float(fmu.float_outputs)
-        ref = plant_reference(fmu, 0.5, 10, 0.004)
+        ref = plant_reference(fmu, 0.5, 10, n * h / 10)  # the same 0.04 s in 10 steps
         names = [fmu.by_vr[v].name for v in fmu.float_outputs]
         for name, a, b in zip(names, tiny, ref):
             scale = 1e-3 if name == "z" else max(1.0, abs(b))

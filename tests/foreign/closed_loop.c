@@ -1,12 +1,14 @@
 /* A small FMI 2.0 master for the cross-built binaries (python_tests/test_foreign_binaries.py):
  * compiled for Windows x86_64 (mingw-w64, run under wine) and Linux aarch64 (run under
  * qemu-user), and natively for the reference run. It loads the plant and controller binaries,
- * runs the contract's Gauss-Seidel loop for 20 s at 4 ms with the controller in MODE, and
- * prints one line per step: t, plant q, qdot, z and controller u, as exact hex floats (%a).
+ * runs the contract's Gauss-Seidel loop for 5000 steps of H (20 s at the declared 4 ms) with the
+ * controller in MODE, and prints one line per step: t, plant q, qdot, z and controller u, as
+ * exact hex floats (%a).
  *
  * usage: closed_loop PLANT_LIB PLANT_GUID CTRL_LIB CTRL_GUID MODE
  *        (value references read by the caller: plant q=2 qdot=3 z=4 u=0, ctrl q=0 qdot=1 u=5 mode)
- * The value references are passed after MODE: PQ PQDOT PZ PU CQ CQDOT CU CMODE. */
+ * The value references are passed after MODE: PQ PQDOT PZ PU CQ CQDOT CU CMODE, then the
+ * communication step H (the controller's DefaultExperiment stepSize, read by the caller too). */
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -85,7 +87,7 @@ static void start(const fmu *f) {
 }
 
 int main(int argc, char **argv) {
-    if (argc != 14) { fprintf(stderr, "usage: see closed_loop.c\n"); return 1; }
+    if (argc != 15) { fprintf(stderr, "usage: see closed_loop.c\n"); return 1; }
     vr_t vr[8];
     for (int i = 0; i < 8; i++) vr[i] = (vr_t)atoi(argv[6 + i]);
     vr_t plant_out[3] = {vr[0], vr[1], vr[2]}, plant_in[1] = {vr[3]};
@@ -96,7 +98,7 @@ int main(int argc, char **argv) {
     ok(ctrl.set_integer(ctrl.c, ctrl_mode, 1, &mode), "set mode");
     start(&plant);
     start(&ctrl);
-    const double h = 0.004;
+    const double h = strtod(argv[14], NULL);
     double y[3], u[1];
     for (int k = 0; k <= 5000; k++) {
         double t = k * h;
