@@ -5,54 +5,54 @@
 use frictionfmu::model::Model;
 use frictionfmu::models::{FrictionController, LuGreBallScrew};
 
-/// `directory`: "" (FMI 2.0) or "fmi3/"; `generated`: the description this build embeds.
-fn committed_copy_is_current<M: Model>(directory: &str, generated: &str) {
+/// Per version, a model's committed copy (its folder under modelDescription/), the description
+/// this build embeds, its version and the attribute that carries the model's token.
+struct Description {
+    directory: &'static str,
+    generated: &'static str,
+    fmi_version: &'static str,
+    token: (&'static str, &'static str),
+}
+
+fn descriptions<M: Model>() -> [Description; 2] {
+    [
+        Description { directory: "", generated: M::MODEL_DESCRIPTION, fmi_version: "2.0", token: ("guid", M::GUID) },
+        Description {
+            directory: "fmi3/",
+            generated: M::MODEL_DESCRIPTION_FMI3,
+            fmi_version: "3.0",
+            token: ("instantiationToken", M::INSTANTIATION_TOKEN),
+        },
+    ]
+}
+
+fn committed_copies_are_current<M: Model>() {
     let id = M::INFO.model_identifier;
-    let path = format!("{}/modelDescription/{directory}{id}.xml", env!("CARGO_MANIFEST_DIR"));
-    let committed = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    assert!(
-        committed == generated,
-        "{path} is stale: run `cargo run --release --bin package -- --descriptions` and commit it"
-    );
-}
-
-#[test]
-fn plant_description_is_current() {
-    committed_copy_is_current::<LuGreBallScrew>("", LuGreBallScrew::MODEL_DESCRIPTION);
-}
-
-#[test]
-fn controller_description_is_current() {
-    committed_copy_is_current::<FrictionController>("", FrictionController::MODEL_DESCRIPTION);
-}
-
-#[test]
-fn guid_is_in_the_description() {
-    for (xml, guid) in [
-        (LuGreBallScrew::MODEL_DESCRIPTION, LuGreBallScrew::GUID),
-        (FrictionController::MODEL_DESCRIPTION, FrictionController::GUID),
-    ] {
-        assert!(xml.contains(&format!("guid=\"{guid}\"")));
+    for Description { directory, generated, .. } in descriptions::<M>() {
+        let path = format!("{}/modelDescription/{directory}{id}.xml", env!("CARGO_MANIFEST_DIR"));
+        let committed = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        assert!(
+            committed == generated,
+            "{path} is stale: run `cargo run --release --bin package -- --descriptions` and commit it"
+        );
     }
 }
 
 #[test]
-fn fmi3_plant_description_is_current() {
-    committed_copy_is_current::<LuGreBallScrew>("fmi3/", LuGreBallScrew::MODEL_DESCRIPTION_FMI3);
+fn plant_descriptions_are_current() {
+    committed_copies_are_current::<LuGreBallScrew>();
 }
 
 #[test]
-fn fmi3_controller_description_is_current() {
-    committed_copy_is_current::<FrictionController>("fmi3/", FrictionController::MODEL_DESCRIPTION_FMI3);
+fn controller_descriptions_are_current() {
+    committed_copies_are_current::<FrictionController>();
 }
 
 #[test]
-fn instantiation_token_is_in_the_fmi3_description() {
-    for (xml, token) in [
-        (LuGreBallScrew::MODEL_DESCRIPTION_FMI3, LuGreBallScrew::INSTANTIATION_TOKEN),
-        (FrictionController::MODEL_DESCRIPTION_FMI3, FrictionController::INSTANTIATION_TOKEN),
-    ] {
-        assert!(xml.contains(&format!("instantiationToken=\"{token}\"")));
-        assert!(xml.contains("fmiVersion=\"3.0\""));
+fn each_description_has_its_version_and_the_binary_token() {
+    for d in descriptions::<LuGreBallScrew>().into_iter().chain(descriptions::<FrictionController>()) {
+        let (attribute, token) = d.token;
+        assert!(d.generated.contains(&format!("{attribute}=\"{token}\"")), "{}: {attribute}", d.directory);
+        assert!(d.generated.contains(&format!("fmiVersion=\"{}\"", d.fmi_version)), "{}", d.directory);
     }
 }

@@ -10,7 +10,7 @@
 //!
 //! Run with `--nocapture` to see the measured gaps.
 
-use std::ffi::CString;
+use std::ffi::{c_void, CString};
 use std::f64::consts::PI;
 
 use frictionfmu::fmi2::functions as f2;
@@ -268,6 +268,86 @@ fn continuous_states_round_trip_through_the_model() {
 
 // --- through the C functions of FMI 2.0 and 3.0 ---------------------------------------------------
 
+/// The calls both versions' round trips make, as plain functions of the instance that return the
+/// status as its number (0 = OK, 3 = Error in both versions), so the checks are written once.
+struct Calls {
+    set_u: fn(*mut c_void, f64) -> i32,
+    set_states: fn(*mut c_void, *const f64, usize) -> i32,
+    get_vector: fn(*mut c_void, StateVector, *mut f64, usize) -> i32,
+    get_fmu_state: fn(*mut c_void, &mut *mut c_void) -> i32,
+    set_fmu_state: fn(*mut c_void, *mut c_void) -> i32,
+    free_fmu_state: fn(*mut c_void, &mut *mut c_void) -> i32,
+}
+
+const OK: i32 = 0;
+const ERROR: i32 = 3;
+
+const FMI2: Calls = Calls {
+    set_u: |c, u| unsafe { f2::set_real::<LuGreBallScrew>(c, &(Var::u as u32), 1, &u) as i32 },
+    set_states: |c, x, n| unsafe { me2::set_continuous_states::<LuGreBallScrew>(c, x, n) as i32 },
+    get_vector: |c, which, out, n| {
+        let name = if matches!(which, StateVector::Derivatives) { "fmi2GetDerivatives" } else { "fmi2GetContinuousStates" };
+        unsafe { me2::get_state_vector::<LuGreBallScrew>(c, name, which, out, n) as i32 }
+    },
+    get_fmu_state: |c, state| unsafe { f2::get_fmu_state::<LuGreBallScrew>(c, state) as i32 },
+    set_fmu_state: |c, state| unsafe { f2::set_fmu_state::<LuGreBallScrew>(c, state) as i32 },
+    free_fmu_state: |c, state| unsafe { f2::free_fmu_state::<LuGreBallScrew>(c, state) as i32 },
+};
+
+const FMI3: Calls = Calls {
+    set_u: |c, u| unsafe { f3::set_float64::<LuGreBallScrew>(c, &(Var::u as u32), 1, &u, 1) as i32 },
+    set_states: |c, x, n| unsafe { me3::set_continuous_states::<LuGreBallScrew>(c, x, n) as i32 },
+    get_vector: |c, which, out, n| {
+        let name = match which {
+            StateVector::States => "fmi3GetContinuousStates",
+            StateVector::Derivatives => "fmi3GetContinuousStateDerivatives",
+            StateVector::Nominals => "fmi3GetNominalsOfContinuousStates",
+        };
+        unsafe { me3::get_state_vector::<LuGreBallScrew>(c, name, which, out, n) as i32 }
+    },
+    get_fmu_state: |c, state| unsafe { f3::get_fmu_state::<LuGreBallScrew>(c, state) as i32 },
+    set_fmu_state: |c, state| unsafe { f3::set_fmu_state::<LuGreBallScrew>(c, state) as i32 },
+    free_fmu_state: |c, state| unsafe { f3::free_fmu_state::<LuGreBallScrew>(c, state) as i32 },
+};
+
+/// One of the state vectors, read through `calls`.
+fn read(calls: &Calls, c: *mut c_void, which: StateVector) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    assert_eq!((calls.get_vector)(c, which, out.as_mut_ptr(), 3), OK);
+    out
+}
+
+/// Sets u and the states `x` of an instance in Continuous-Time Mode: the states read back are `x`
+/// and the derivatives the plant's right-hand side, which it returns.
+fn set_and_read_back(calls: &Calls, c: *mut c_void, u: f64, x: [f64; 3]) -> [f64; 3] {
+    assert_eq!((calls.set_u)(c, u), OK);
+    assert_eq!((calls.set_states)(c, x.as_ptr(), 3), OK);
+    assert_eq!(read(calls, c, StateVector::States), x);
+    let dx = read(calls, c, StateVector::Derivatives);
+    assert_eq!(dx, BallScrew::paper().derivative(&x, u));
+    dx
+}
+
+/// After [`set_and_read_back`] at (u, x): an FMU state saved, the states overwritten with `other`,
+/// the state restored gives x and its derivatives back; then wrong sizes and NULLs are refused
+/// and change nothing.
+fn fmu_state_restores_and_bad_arrays_are_refused(calls: &Calls, c: *mut c_void, u: f64, x: [f64; 3], other: [f64; 3]) {
+    let mut state: *mut c_void = std::ptr::null_mut();
+    assert_eq!((calls.get_fmu_state)(c, &mut state), OK);
+    assert_eq!((calls.set_states)(c, other.as_ptr(), 3), OK);
+    assert_eq!((calls.set_fmu_state)(c, state), OK);
+    assert_eq!(read(calls, c, StateVector::States), x);
+    assert_eq!(read(calls, c, StateVector::Derivatives), BallScrew::paper().derivative(&x, u));
+    assert_eq!((calls.free_fmu_state)(c, &mut state), OK);
+
+    let mut back = [0.0; 4];
+    assert_eq!((calls.set_states)(c, other.as_ptr(), 2), ERROR);
+    assert_eq!((calls.set_states)(c, std::ptr::null(), 3), ERROR);
+    assert_eq!((calls.get_vector)(c, StateVector::States, back.as_mut_ptr(), 4), ERROR);
+    assert_eq!((calls.get_vector)(c, StateVector::States, std::ptr::null_mut(), 3), ERROR);
+    assert_eq!(read(calls, c, StateVector::States), x);
+}
+
 #[test]
 fn fmi2_model_exchange_functions_round_trip() {
     type M = LuGreBallScrew;
@@ -286,16 +366,8 @@ fn fmi2_model_exchange_functions_round_trip() {
         assert_eq!(me2::enter_continuous_time_mode::<M>(c), Fmi2Status::Ok);
         assert_eq!(me2::set_time::<M>(c, 0.5), Fmi2Status::Ok);
 
-        let u = 0.07;
-        assert_eq!(f2::set_real::<M>(c, &(Var::u as u32), 1, &u), Fmi2Status::Ok);
-        let x = points()[2].1;
-        assert_eq!(me2::set_continuous_states::<M>(c, x.as_ptr(), 3), Fmi2Status::Ok);
-        let mut back = [0.0; 3];
-        assert_eq!(me2::get_state_vector::<M>(c, "fmi2GetContinuousStates", StateVector::States, back.as_mut_ptr(), 3), Fmi2Status::Ok);
-        assert_eq!(back, x);
-        let mut dx = [0.0; 3];
-        assert_eq!(me2::get_state_vector::<M>(c, "fmi2GetDerivatives", StateVector::Derivatives, dx.as_mut_ptr(), 3), Fmi2Status::Ok);
-        assert_eq!(dx, BallScrew::paper().derivative(&x, u));
+        let (u, x) = (0.07, points()[2].1);
+        let dx = set_and_read_back(&FMI2, c, u, x);
         // The locals qddot, zdot are the same derivatives.
         let mut locals = [0.0; 2];
         assert_eq!(f2::get_real::<M>(c, [Var::qddot as u32, Var::zdot as u32].as_ptr(), 2, locals.as_mut_ptr()), Fmi2Status::Ok);
@@ -312,23 +384,7 @@ fn fmi2_model_exchange_functions_round_trip() {
         assert_eq!(me2::enter_event_mode::<M>(c), Fmi2Status::Ok);
         assert_eq!(me2::enter_continuous_time_mode::<M>(c), Fmi2Status::Ok);
 
-        // FMU state: saved, overwritten, restored.
-        let mut state: Fmi2FmuState = std::ptr::null_mut();
-        assert_eq!(f2::get_fmu_state::<M>(c, &mut state), Fmi2Status::Ok);
-        let other = points()[4].1;
-        assert_eq!(me2::set_continuous_states::<M>(c, other.as_ptr(), 3), Fmi2Status::Ok);
-        assert_eq!(f2::set_fmu_state::<M>(c, state), Fmi2Status::Ok);
-        assert_eq!(me2::get_state_vector::<M>(c, "fmi2GetContinuousStates", StateVector::States, back.as_mut_ptr(), 3), Fmi2Status::Ok);
-        assert_eq!(back, x);
-        assert_eq!(me2::get_state_vector::<M>(c, "fmi2GetDerivatives", StateVector::Derivatives, dx.as_mut_ptr(), 3), Fmi2Status::Ok);
-        assert_eq!(dx, BallScrew::paper().derivative(&x, u));
-        assert_eq!(f2::free_fmu_state::<M>(c, &mut state), Fmi2Status::Ok);
-
-        // Wrong sizes and NULLs are refused, and nothing changes.
-        assert_eq!(me2::set_continuous_states::<M>(c, other.as_ptr(), 2), Fmi2Status::Error);
-        assert_eq!(me2::set_continuous_states::<M>(c, std::ptr::null(), 3), Fmi2Status::Error);
-        assert_eq!(me2::get_state_vector::<M>(c, "fmi2GetContinuousStates", StateVector::States, back.as_mut_ptr(), 3), Fmi2Status::Ok);
-        assert_eq!(back, x);
+        fmu_state_restores_and_bad_arrays_are_refused(&FMI2, c, u, x, points()[4].1);
         f2::free_instance::<M>(c);
     }
 }
@@ -367,19 +423,9 @@ fn fmi3_model_exchange_functions_round_trip() {
         let mut n = 0usize;
         assert_eq!(me3::get_number_of_continuous_states::<M>(c, &mut n), Fmi3Status::Ok);
         assert_eq!(n, 3);
-        let u = -0.1;
-        assert_eq!(f3::set_float64::<M>(c, &(Var::u as u32), 1, &u, 1), Fmi3Status::Ok);
-        let x = points()[4].1;
-        assert_eq!(me3::set_continuous_states::<M>(c, x.as_ptr(), 3), Fmi3Status::Ok);
-        let mut back = [0.0; 3];
-        assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetContinuousStates", StateVector::States, back.as_mut_ptr(), 3), Fmi3Status::Ok);
-        assert_eq!(back, x);
-        let mut dx = [0.0; 3];
-        assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetContinuousStateDerivatives", StateVector::Derivatives, dx.as_mut_ptr(), 3), Fmi3Status::Ok);
-        assert_eq!(dx, BallScrew::paper().derivative(&x, u));
-        let mut nominals = [0.0; 3];
-        assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetNominalsOfContinuousStates", StateVector::Nominals, nominals.as_mut_ptr(), 3), Fmi3Status::Ok);
-        assert_eq!(nominals, BallScrew::paper().state_scale());
+        let (u, x) = (-0.1, points()[4].1);
+        set_and_read_back(&FMI3, c, u, x);
+        assert_eq!(read(&FMI3, c, StateVector::Nominals), BallScrew::paper().state_scale());
 
         let (jacobian, _) = BallScrew::paper().jacobian(&x, u);
         let unknown = [Var::zdot as u32];
@@ -399,17 +445,7 @@ fn fmi3_model_exchange_functions_round_trip() {
         assert_eq!(me3::get_directional_derivative::<M>(c, arrays), Fmi3Status::Ok);
         assert_eq!(sensitivity[0], jacobian[(2, 2)]);
 
-        let mut state: Fmi3FmuState = std::ptr::null_mut();
-        assert_eq!(f3::get_fmu_state::<M>(c, &mut state), Fmi3Status::Ok);
-        let other = points()[0].1;
-        assert_eq!(me3::set_continuous_states::<M>(c, other.as_ptr(), 3), Fmi3Status::Ok);
-        assert_eq!(f3::set_fmu_state::<M>(c, state), Fmi3Status::Ok);
-        assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetContinuousStates", StateVector::States, back.as_mut_ptr(), 3), Fmi3Status::Ok);
-        assert_eq!(back, x);
-        assert_eq!(f3::free_fmu_state::<M>(c, &mut state), Fmi3Status::Ok);
-
-        assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetContinuousStates", StateVector::States, back.as_mut_ptr(), 4), Fmi3Status::Error);
-        assert_eq!(me3::get_state_vector::<M>(c, "fmi3GetContinuousStates", StateVector::States, std::ptr::null_mut(), 3), Fmi3Status::Error);
+        fmu_state_restores_and_bad_arrays_are_refused(&FMI3, c, u, x, points()[0].1);
         f3::free_instance::<M>(c);
     }
 }

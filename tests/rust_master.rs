@@ -67,6 +67,22 @@ enum Value {
     Integer(i32),
 }
 
+impl Value {
+    /// The value as the variable's declared type (`integer`: Integer / Int32, else Real / Float64).
+    fn as_declared(self, integer: bool) -> Value {
+        match (self, integer) {
+            (Value::Real(x), true) => Value::Integer(x as i32),
+            (Value::Integer(i), false) => Value::Real(i as f64),
+            (value, _) => value,
+        }
+    }
+}
+
+/// The value reference of `name` and whether it is an Integer / Int32.
+fn declared(vrs: &HashMap<String, (u32, bool)>, name: &str) -> (u32, bool) {
+    *vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}"))
+}
+
 /// One co-simulation instance of a packaged FMU, addressed by variable name.
 struct Slave {
     // Field order: the instance (fmi2FreeInstance in its Drop) goes before the import, whose
@@ -103,16 +119,14 @@ impl Slave {
     }
 
     fn vr(&self, name: &str) -> u32 {
-        self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}")).0
+        declared(&self.vrs, name).0
     }
 
     fn set(&mut self, name: &str, value: Value) {
-        let (vr, integer) = *self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}"));
-        match (value, integer) {
-            (Value::Integer(i), true) => self.instance.set_integer(&[vr], &[i]).map(|_| ()),
-            (Value::Real(x), false) => self.instance.set_real(&[vr], &[x]).map(|_| ()),
-            (Value::Integer(i), false) => self.instance.set_real(&[vr], &[i as f64]).map(|_| ()),
-            (Value::Real(x), true) => self.instance.set_integer(&[vr], &[x as i32]).map(|_| ()),
+        let (vr, integer) = declared(&self.vrs, name);
+        match value.as_declared(integer) {
+            Value::Integer(i) => self.instance.set_integer(&[vr], &[i]).map(|_| ()),
+            Value::Real(x) => self.instance.set_real(&[vr], &[x]).map(|_| ()),
         }
         .unwrap_or_else(|e| panic!("set {name}: {e:?}"));
     }
@@ -230,12 +244,10 @@ impl Slave3 {
     }
 
     fn set(&mut self, name: &str, value: Value) {
-        let (vr, integer) = *self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}"));
-        match (value, integer) {
-            (Value::Integer(i), true) => self.instance.set_int32(&[vr], &[i]).map(|_| ()),
-            (Value::Real(x), false) => self.instance.set_float64(&[vr], &[x]).map(|_| ()),
-            (Value::Integer(i), false) => self.instance.set_float64(&[vr], &[i as f64]).map(|_| ()),
-            (Value::Real(x), true) => self.instance.set_int32(&[vr], &[x as i32]).map(|_| ()),
+        let (vr, integer) = declared(&self.vrs, name);
+        match value.as_declared(integer) {
+            Value::Integer(i) => self.instance.set_int32(&[vr], &[i]).map(|_| ()),
+            Value::Real(x) => self.instance.set_float64(&[vr], &[x]).map(|_| ()),
         }
         .unwrap_or_else(|e| panic!("set {name}: {e:?}"));
     }
@@ -282,7 +294,7 @@ impl Cosim for Slave3 {
         Slave3::new(&fmu3_path(fmu_name), name, start_values, stop_time)
     }
     fn value_reference(&self, name: &str) -> u32 {
-        self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}")).0
+        declared(&self.vrs, name).0
     }
     fn get(&mut self, vrs: &[u32], values: &mut [f64]) {
         self.instance.get_float64(vrs, values).expect("fmi3GetFloat64");
