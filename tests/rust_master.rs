@@ -32,7 +32,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 const STOP: f64 = 40.0;
-const STEP: f64 = 0.004;
+const STEP: f64 = frictionfmu::models::friction_controller::INFO.default_experiment.step_size;
 const MODES: [(i32, &str); 3] = [(0, "SMC"), (1, "SOB"), (2, "SOB+RFNR")];
 const PLANT_OUTPUTS: [&str; 5] = ["q", "qdot", "z", "T_f", "q_meas"];
 const CONTROLLER_OUTPUTS: [&str; 8] = ["u", "q_d", "e", "s", "z_hat", "T_z_hat", "T_d_hat", "U_hat"];
@@ -65,6 +65,22 @@ fn archive_path(path: &Path) -> PathBuf {
 enum Value {
     Real(f64),
     Integer(i32),
+}
+
+impl Value {
+    /// The value as the variable's declared type (`integer`: Integer / Int32, else Real / Float64).
+    fn as_declared(self, integer: bool) -> Value {
+        match (self, integer) {
+            (Value::Real(x), true) => Value::Integer(x as i32),
+            (Value::Integer(i), false) => Value::Real(i as f64),
+            (value, _) => value,
+        }
+    }
+}
+
+/// The value reference of `name` and whether it is an Integer / Int32.
+fn declared(vrs: &HashMap<String, (u32, bool)>, name: &str) -> (u32, bool) {
+    *vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}"))
 }
 
 /// One co-simulation instance of a packaged FMU, addressed by variable name.
@@ -103,16 +119,14 @@ impl Slave {
     }
 
     fn vr(&self, name: &str) -> u32 {
-        self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}")).0
+        declared(&self.vrs, name).0
     }
 
     fn set(&mut self, name: &str, value: Value) {
-        let (vr, integer) = *self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}"));
-        match (value, integer) {
-            (Value::Integer(i), true) => self.instance.set_integer(&[vr], &[i]).map(|_| ()),
-            (Value::Real(x), false) => self.instance.set_real(&[vr], &[x]).map(|_| ()),
-            (Value::Integer(i), false) => self.instance.set_real(&[vr], &[i as f64]).map(|_| ()),
-            (Value::Real(x), true) => self.instance.set_integer(&[vr], &[x as i32]).map(|_| ()),
+        let (vr, integer) = declared(&self.vrs, name);
+        match value.as_declared(integer) {
+            Value::Integer(i) => self.instance.set_integer(&[vr], &[i]).map(|_| ()),
+            Value::Real(x) => self.instance.set_real(&[vr], &[x]).map(|_| ()),
         }
         .unwrap_or_else(|e| panic!("set {name}: {e:?}"));
     }
@@ -230,12 +244,10 @@ impl Slave3 {
     }
 
     fn set(&mut self, name: &str, value: Value) {
-        let (vr, integer) = *self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}"));
-        match (value, integer) {
-            (Value::Integer(i), true) => self.instance.set_int32(&[vr], &[i]).map(|_| ()),
-            (Value::Real(x), false) => self.instance.set_float64(&[vr], &[x]).map(|_| ()),
-            (Value::Integer(i), false) => self.instance.set_float64(&[vr], &[i as f64]).map(|_| ()),
-            (Value::Real(x), true) => self.instance.set_int32(&[vr], &[x as i32]).map(|_| ()),
+        let (vr, integer) = declared(&self.vrs, name);
+        match value.as_declared(integer) {
+            Value::Integer(i) => self.instance.set_int32(&[vr], &[i]).map(|_| ()),
+            Value::Real(x) => self.instance.set_float64(&[vr], &[x]).map(|_| ()),
         }
         .unwrap_or_else(|e| panic!("set {name}: {e:?}"));
     }
@@ -282,7 +294,7 @@ impl Cosim for Slave3 {
         Slave3::new(&fmu3_path(fmu_name), name, start_values, stop_time)
     }
     fn value_reference(&self, name: &str) -> u32 {
-        self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name:?}")).0
+        declared(&self.vrs, name).0
     }
     fn get(&mut self, vrs: &[u32], values: &mut [f64]) {
         self.instance.get_float64(vrs, values).expect("fmi3GetFloat64");
