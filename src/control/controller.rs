@@ -347,6 +347,10 @@ impl FrictionController {
                 &params.nominal,
                 params.sample_period,
                 params.velocity_observer_bandwidth,
+                // A ramp residual follows the friction through a reversal; with the computation
+                // delay it chatters at 8-10 ms, so the delayed law keeps the constant one
+                // (docs/sensing.md).
+                !params.computation_delay,
             ),
             position_offset: count_centre_offset(params.q_encoder_counts),
         })

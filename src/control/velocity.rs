@@ -24,6 +24,18 @@
 //! torque error `dT` leaves a velocity bias of about `2*dT/(J*w)` for a double pole at `w`
 //! (0.008 rad/s for the case-1 friction at 100 rad/s, a tenth of the top speed).
 //!
+//! **The residual's model.** Without the computation delay the residual is a ramp,
+//! `x = (q, v, delta, delta_rate)`, four poles at `exp(-w*h)`
+//! ([`VelocityObserver::with_ramp`]). Through a velocity reversal the friction the model is not
+//! told changes sign over the pre-sliding displacement, a ramp of about 1.5 N.m/s for a plant
+//! with 3x the nominal friction; a constant residual follows it with a velocity bias of about
+//! `3*rate/(J*w^2)` (7e-3 rad/s, a tenth of the reference's top speed, in the middle of the
+//! reversal), which the friction observer and the RFNN then learn from. The ramp model has no
+//! bias for a ramp (tested). Measured on the default sweep (1000 draws, seed 11,
+//! velocity_source 2, computation_delay 0): success of SOB+RFNR 89 -> 100 %, of SOB+map 34 ->
+//! 100 %. With the computation delay the ramp model makes SOB+RFNR chatter in 16 % of the
+//! draws (against 0), so the delayed law keeps the constant residual.
+//!
 //! It is a *current* estimator (Franklin, Powell and Workman, Digital Control, section 8.2): the
 //! measurement of t_k corrects the prediction for t_k before the law uses it, so there is no
 //! extra sample of delay: `x_hat_k = x_bar_k + L*(y_k - q_bar_k)`, then
@@ -48,7 +60,7 @@
 
 use super::rigid_shaft::RigidShaft;
 use crate::plant::BallScrew;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
 /// Default of `velocity_observer_bandwidth` (rad/s); see the module documentation.
 pub const DEFAULT_VELOCITY_OBSERVER_BANDWIDTH: f64 = 50.0;
@@ -78,20 +90,25 @@ impl TryFrom<i32> for VelocitySource {
     }
 }
 
-/// The observer of the module documentation: (q, v, delta) predicted for the next sample.
+/// The observer of the module documentation: (q, v, delta, delta_rate) predicted for the next
+/// sample. With the constant residual model delta_rate is 0 and its gain 0.
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct VelocityObserver {
     shaft: RigidShaft,
-    /// L of the current estimator: corrections of q, v and delta per unit position innovation.
-    gain: [f64; 3],
+    /// L of the current estimator: corrections of q, v, delta and delta_rate per unit innovation.
+    gain: [f64; 4],
     /// x_bar for the next sample; None before the first measurement.
-    prior: Option<[f64; 3]>,
+    prior: Option<[f64; 4]>,
 }
 
 impl VelocityObserver {
     /// An observer for the nominal rigid body (sigma1 + sigma2 > 0, J > 0) at `sample_period`,
-    /// with its three poles at `exp(-bandwidth*sample_period)` (bandwidth > 0, rad/s).
-    pub fn new(nominal: &BallScrew, sample_period: f64, bandwidth: f64) -> Self {
+    /// with its three poles at `exp(-bandwidth*sample_period)` (bandwidth > 0, rad/s), or with a
+    /// ramp residual and four poles there (`ramp`, [`with_ramp`](Self::with_ramp)).
+    pub fn new(nominal: &BallScrew, sample_period: f64, bandwidth: f64, ramp: bool) -> Self {
+        if ramp {
+            return Self::with_ramp(nominal, sample_period, bandwidth);
+        }
         let shaft = RigidShaft::new(nominal, sample_period);
         let a = Self::transition(&shaft);
         let c = Vector3::new(1.0, 0.0, 0.0).transpose();
@@ -103,7 +120,41 @@ impl VelocityObserver {
         let alpha = shifted * shifted * shifted;
         let inverse = observability.try_inverse().expect("the rigid body is observable from its position");
         let gain = alpha * inverse * Vector3::new(0.0, 0.0, 1.0);
-        VelocityObserver { shaft, gain: [gain[0], gain[1], gain[2]], prior: None }
+        VelocityObserver { shaft, gain: [gain[0], gain[1], gain[2], 0.0], prior: None }
+    }
+
+    /// The observer whose residual is a ramp (delta, delta_rate): over a sample the shaft is
+    /// driven by the residual at the sample's midpoint, `delta + delta_rate*h/2`, and
+    /// `delta_k+1 = delta_k + h*delta_rate_k`. Four poles at `exp(-w*h)` (Ackermann, as for
+    /// three).
+    pub fn with_ramp(nominal: &BallScrew, sample_period: f64, bandwidth: f64) -> Self {
+        let shaft = RigidShaft::new(nominal, sample_period);
+        let a = Self::ramp_transition(&shaft);
+        let c = Vector4::new(1.0, 0.0, 0.0, 0.0).transpose();
+        let ca = c * a;
+        let ca2 = ca * a;
+        let ca3 = ca2 * a;
+        let ca4 = ca3 * a;
+        let observability = Matrix4::from_rows(&[ca, ca2, ca3, ca4]);
+        let pole = (-bandwidth * sample_period).exp();
+        let shifted = a - Matrix4::identity() * pole;
+        let alpha = shifted * shifted * shifted * shifted;
+        let inverse = observability.try_inverse().expect("the rigid body is observable from its position");
+        let gain = alpha * inverse * Vector4::new(0.0, 0.0, 0.0, 1.0);
+        VelocityObserver { shaft, gain: [gain[0], gain[1], gain[2], gain[3]], prior: None }
+    }
+
+    /// A of the ramp observer ([`with_ramp`](Self::with_ramp)).
+    fn ramp_transition(shaft: &RigidShaft) -> Matrix4<f64> {
+        let h = shaft.sample_period;
+        let (q1, v1) = shaft.advance(0.0, 1.0, 0.0, 0.0);
+        let (qd, vd) = shaft.advance(0.0, 0.0, 0.0, 1.0);
+        Matrix4::new(
+            1.0, q1, qd, qd * h / 2.0, //
+            0.0, v1, vd, vd * h / 2.0, //
+            0.0, 0.0, 1.0, h, //
+            0.0, 0.0, 0.0, 1.0,
+        )
     }
 
     /// A of `x_k+1 = A*x_k + b*(u_k - d_k)`, from the exact solution of [`RigidShaft`]: its
@@ -114,20 +165,26 @@ impl VelocityObserver {
         Matrix3::new(1.0, q1, qd, 0.0, v1, vd, 0.0, 0.0, 1.0)
     }
 
-    /// The current-estimator gain L (q, v, delta per rad of innovation).
-    pub fn gain(&self) -> [f64; 3] {
+    /// The current-estimator gain L (q, v, delta, delta_rate per rad of innovation).
+    pub fn gain(&self) -> [f64; 4] {
         self.gain
     }
 
-    /// The corrected state (q_hat, v_hat, delta_hat) at the sample whose measured position is
-    /// `position`; changes nothing. Before any prediction: at rest at the measured position.
+    /// The corrected state (q_hat, v_hat, delta_hat, delta_rate_hat) at the sample whose measured
+    /// position is `position`; changes nothing. Before any prediction: at rest at the measured
+    /// position.
     #[inline]
-    pub fn corrected(&self, position: f64) -> [f64; 3] {
+    pub fn corrected(&self, position: f64) -> [f64; 4] {
         match self.prior {
-            None => [position, 0.0, 0.0],
+            None => [position, 0.0, 0.0, 0.0],
             Some(p) => {
                 let innovation = position - p[0];
-                [p[0] + self.gain[0] * innovation, p[1] + self.gain[1] * innovation, p[2] + self.gain[2] * innovation]
+                [
+                    p[0] + self.gain[0] * innovation,
+                    p[1] + self.gain[1] * innovation,
+                    p[2] + self.gain[2] * innovation,
+                    p[3] + self.gain[3] * innovation,
+                ]
             }
         }
     }
@@ -136,9 +193,15 @@ impl VelocityObserver {
     /// and the model's disturbance `disturbance` (N.m) over it; predicts the next sample.
     #[inline]
     pub fn advance(&mut self, position: f64, torque: f64, disturbance: f64) {
-        let [q, v, residual] = self.corrected(position);
-        let (q1, v1) = self.shaft.advance(q, v, torque, disturbance + residual);
-        self.prior = Some([q1, v1, residual]);
+        let [q, v, residual, rate] = self.corrected(position);
+        let h = self.shaft.sample_period;
+        let (q1, v1) = self.shaft.advance(q, v, torque, disturbance + (residual + rate * (h / 2.0)));
+        self.prior = Some([q1, v1, residual + rate * h, rate]);
+    }
+
+    /// The predicted (q, v) for the next sample.
+    pub fn prediction(&self) -> Option<(f64, f64)> {
+        self.prior.map(|p| (p[0], p[1]))
     }
 
     pub fn is_finite(&self) -> bool {
@@ -155,11 +218,12 @@ pub enum VelocityEstimator {
 }
 
 impl VelocityEstimator {
-    pub fn new(source: VelocitySource, nominal: &BallScrew, sample_period: f64, bandwidth: f64) -> Self {
+    /// `ramp`: the observer's residual is a ramp ([`VelocityObserver::with_ramp`]), else constant.
+    pub fn new(source: VelocitySource, nominal: &BallScrew, sample_period: f64, bandwidth: f64, ramp: bool) -> Self {
         match source {
             VelocitySource::Input => VelocityEstimator::Input,
             VelocitySource::Difference => VelocityEstimator::Difference { sample_period, last_position: None },
-            VelocitySource::Observer => VelocityEstimator::Observer(VelocityObserver::new(nominal, sample_period, bandwidth)),
+            VelocitySource::Observer => VelocityEstimator::Observer(VelocityObserver::new(nominal, sample_period, bandwidth, ramp)),
         }
     }
 
@@ -202,7 +266,7 @@ mod tests {
     const H: f64 = 0.004;
 
     fn observer(bandwidth: f64) -> VelocityObserver {
-        VelocityObserver::new(&BallScrew::paper(), H, bandwidth)
+        VelocityObserver::new(&BallScrew::paper(), H, bandwidth, false)
     }
 
     #[test]
@@ -210,7 +274,7 @@ mod tests {
         for w in [10.0, 50.0, 200.0] {
             let obs = observer(w);
             let a = VelocityObserver::transition(&obs.shaft);
-            let l = Vector3::from(obs.gain);
+            let l = Vector3::new(obs.gain[0], obs.gain[1], obs.gain[2]);
             let c = Vector3::new(1.0, 0.0, 0.0).transpose();
             let m = a - l * (c * a);
             // Characteristic polynomial z^3 - tr*z^2 + minors*z - det = (z - p)^3.
@@ -264,7 +328,7 @@ mod tests {
         let res = std::f64::consts::TAU / counts;
         let mut obs = observer(bandwidth);
         let (amplitude, omega) = (0.22, 2.0 * std::f64::consts::PI * 0.05);
-        let mut difference = VelocityEstimator::new(VelocitySource::Difference, &nominal, H, bandwidth);
+        let mut difference = VelocityEstimator::new(VelocitySource::Difference, &nominal, H, bandwidth, false);
         let (mut q, mut v) = (0.0, amplitude * omega);
         let (mut sum_d, mut sum_o, mut n) = (0.0, 0.0, 0);
         for k in 0..10_000 {
@@ -300,18 +364,69 @@ mod tests {
     }
 
     #[test]
+    fn the_ramp_observer_has_the_placed_quadruple_pole() {
+        for w in [10.0, 50.0, 200.0] {
+            let obs = VelocityObserver::with_ramp(&BallScrew::paper(), H, w);
+            let a = VelocityObserver::ramp_transition(&obs.shaft);
+            let l = Vector4::from(obs.gain);
+            let c = Vector4::new(1.0, 0.0, 0.0, 0.0).transpose();
+            // (z - p)^4 is the characteristic polynomial iff (M - p*I)^4 = 0 (Cayley-Hamilton,
+            // M non-derogatory: it is a companion-like observer matrix).
+            let fourth = |p: f64| {
+                let shifted = a - l * (c * a) - Matrix4::identity() * p;
+                (shifted * shifted * shifted * shifted).abs().max()
+            };
+            let p = (-w * H).exp();
+            assert!(fourth(p) < 1e-7, "w {w}: (M - pI)^4 = {:e}", fourth(p));
+            // A pole 1 % off leaves a residue orders of magnitude larger.
+            assert!(fourth(0.99 * p) > 1e3 * fourth(p), "w {w}: {:e}", fourth(0.99 * p));
+        }
+    }
+
+    /// The rigid body under a residual torque ramping at `rate` N.m/s that no observer is told:
+    /// the velocity error late in the run, for the constant and the ramp residual models.
+    fn ramp_bias(rate: f64) -> (f64, f64) {
+        let shaft = RigidShaft::new(&BallScrew::paper(), H);
+        let mut constant = VelocityObserver::new(&BallScrew::paper(), H, 50.0, false);
+        let mut ramp = VelocityObserver::new(&BallScrew::paper(), H, 50.0, true);
+        let (mut q, mut v) = (0.0, 0.0);
+        let mut late = (0.0f64, 0.0f64);
+        for k in 0..1000 {
+            // The ramp's mean over the sample, as the exact ZOH response to it needs.
+            let d = rate * (k as f64 + 0.5) * H;
+            if k > 500 {
+                late.0 = late.0.max((constant.corrected(q)[1] - v).abs());
+                late.1 = late.1.max((ramp.corrected(q)[1] - v).abs());
+            }
+            constant.advance(q, 0.3, 0.0);
+            ramp.advance(q, 0.3, 0.0);
+            (q, v) = shaft.advance(q, v, 0.3, d);
+        }
+        late
+    }
+
+    #[test]
+    fn the_ramp_residual_follows_a_friction_ramp_without_bias() {
+        // 1.5 N.m/s: the friction of a 3x plant changing sign through a reversal in 0.4 s.
+        let (constant, ramp) = ramp_bias(1.5);
+        // The constant model lags: a bias of the order of 3*rate/(J*w^2) (7e-3 rad/s).
+        assert!(constant > 1e-3, "constant residual: {constant:e}");
+        assert!(ramp < 1e-9, "ramp residual: {ramp:e}");
+    }
+
+    #[test]
     fn source_from_integer_and_the_first_samples() {
         assert_eq!(VelocitySource::try_from(0), Ok(VelocitySource::Input));
         assert_eq!(VelocitySource::try_from(2), Ok(VelocitySource::Observer));
         assert!(VelocitySource::try_from(3).unwrap_err().starts_with("velocity_source = 3"));
         let nominal = BallScrew::paper();
-        let input = VelocityEstimator::new(VelocitySource::Input, &nominal, H, 50.0);
+        let input = VelocityEstimator::new(VelocitySource::Input, &nominal, H, 50.0, false);
         assert_eq!(input.estimate(1.0, 0.25), 0.25);
-        let mut diff = VelocityEstimator::new(VelocitySource::Difference, &nominal, H, 50.0);
+        let mut diff = VelocityEstimator::new(VelocitySource::Difference, &nominal, H, 50.0, false);
         assert_eq!(diff.estimate(1.0, 0.25), 0.0);
         diff.advance(1.0, 0.0, 0.0);
         assert!((diff.estimate(1.002, 0.25) - 0.5).abs() < 1e-12);
-        let obs = VelocityEstimator::new(VelocitySource::Observer, &nominal, H, 50.0);
+        let obs = VelocityEstimator::new(VelocitySource::Observer, &nominal, H, 50.0, false);
         assert_eq!(obs.estimate(1.0, 0.25), 0.0);
     }
 }

@@ -518,15 +518,25 @@ mod tests {
     }
 
     /// The same when the sample that fails is not the step's first: the velocity observer takes
-    /// a jump of q of 1e151 rad, and w overflows one sample later.
+    /// a jump of q of about 1e151 rad, and w overflows one sample later. Which jump does that
+    /// depends on the observer (its residual model differs with the delay), so the first of a
+    /// range of jumps that fails at the second sample is taken; one must.
     #[test]
     fn a_step_failing_at_its_second_sample_changes_nothing() {
         for computation_delay in [0.0, 1.0] {
+            let second = (0..400).map(|i| 1e150 * 1.02f64.powi(i)).find(|&jump| {
+                let (mut model, mut values) = running(computation_delay, 2.0);
+                values[Var::q.index()] = jump;
+                model.do_step(&values, 10.0 * H, 5.0 * H, &mut Quiet).is_err_and(|e| {
+                    e.message.contains("observer state w became non-finite at t = 0.044 ")
+                })
+            });
+            let jump = second.expect("a jump of q that fails at the step's second sample");
             let (mut model, mut values) = running(computation_delay, 2.0);
             let (mut twin, _) = running(computation_delay, 2.0);
             values[Var::q.index()] = 1e-3;
             let mut bad = values.clone();
-            bad[Var::q.index()] = 1e151;
+            bad[Var::q.index()] = jump;
             let message = fails_then_goes_on(&mut model, &mut twin, &values, &bad, 10.0 * H, 5.0 * H);
             assert!(message.contains("observer state w became non-finite at t = 0.044 "), "{message}");
         }
