@@ -10,7 +10,7 @@ import pytest
 import fmu_helpers as H
 
 NAN, INF = float("nan"), float("inf")
-TS = 0.004  # default sample_period
+TS = H.declared("FrictionController").start_values()["sample_period"]  # the declared sample period
 
 # ---------------------------------------------------------------- helpers
 def vr(ctrl, *names):
@@ -56,7 +56,7 @@ def paper_reference(t):
 
 # ---------------------------------------------------------------- parameter validation
 BAD = [("mode", 6), ("mode", -1), ("reference", 2), ("reference", -1), ("sample_period", 0.0),
-       ("sample_period", -0.004), ("c1", 0.0), ("beta", 0.0), ("u_max", 0.0), ("u_max", -3.0),
+       ("sample_period", -TS), ("c1", 0.0), ("beta", 0.0), ("u_max", 0.0), ("u_max", -3.0),
        ("rfnn_e_scale", 0.0), ("rfnn_edot_scale", 0.0), ("c2", -1.0), ("k1", -1.0), ("eta", -1.0),
        ("rfnn_lr_w", -1.0), ("rfnn_lr_m", -1.0), ("rfnn_lr_sigma", -1.0), ("rfnn_lr_r", -1.0),
        ("sigma1", 0.0), ("sigma1", -1.0), ("J", 0.0), ("J", -1.0), ("sigma0", 0.0),

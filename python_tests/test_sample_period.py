@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 
 from cosim import sample_period as SP
+from cosim.fmu import DEFAULT_STEP
 from cosim.loop import closed_loop
 from cosim.metrics import run_metrics
 
 STOP = 40.0
+# The declared sample period and communication step (the paper's 4 ms).
+H = DEFAULT_STEP
 
 
 @pytest.fixture(scope="module")
@@ -37,9 +40,9 @@ def test_observer_modes_keep_their_accuracy_at_long_sample_periods(table, case, 
 
 
 @pytest.mark.parametrize("mode", range(6))
-def test_the_cap_changes_nothing_at_the_papers_4_ms(mode):
-    on = closed_loop(stop=10.0, step=0.004, mode=mode, case=2, controller_values={"bandwidth_cap": 1})
-    off = closed_loop(stop=10.0, step=0.004, mode=mode, case=2, controller_values={"bandwidth_cap": 0})
+def test_the_cap_changes_nothing_at_the_declared_sample_period(mode):
+    on = closed_loop(stop=10.0, step=H, mode=mode, case=2, controller_values={"bandwidth_cap": 1})
+    off = closed_loop(stop=10.0, step=H, mode=mode, case=2, controller_values={"bandwidth_cap": 0})
     # Bit for bit, except where the cross-term weight (>= 0.996 at top speed) acts in modes 1, 2, 5.
     for name in ("ctrl.u", "plant.q"):
         if mode in (0, 3, 4):
@@ -55,14 +58,14 @@ def test_without_the_cap_the_loop_chatters_at_10_ms():
 
 @pytest.mark.parametrize("case", [1, 2])
 def test_plant_first_master_with_input_timing_reproduces_gauss_seidel(case):
-    gs = closed_loop(stop=STOP, step=0.004, mode=2, case=case)
-    pf = closed_loop(stop=STOP, step=0.004, mode=2, case=case, order="plant-first",
+    gs = closed_loop(stop=STOP, step=H, mode=2, case=case)
+    pf = closed_loop(stop=STOP, step=H, mode=2, case=case, order="plant-first",
                      controller_values={"input_timing": 1})
     e_gs, e_pf = run_metrics(gs)["rms_e"], run_metrics(pf)["rms_e"]
     assert e_pf == pytest.approx(e_gs, rel=0.05)
     assert not pf["messages"] or all("before the inputs" not in m[2] for m in pf["messages"])
     # Without it the same master gives 1.78e-4 rad (30x and 1700x), and the FMU names both settings.
-    plain = closed_loop(stop=STOP, step=0.004, mode=2, case=case, order="plant-first")
+    plain = closed_loop(stop=STOP, step=H, mode=2, case=case, order="plant-first")
     assert run_metrics(plain)["rms_e"] > 20 * e_gs
     said = " ".join(m[2] for m in plain["messages"])
     assert "computation_delay = 1" in said and "input_timing = 1" in said, said
@@ -70,4 +73,4 @@ def test_plant_first_master_with_input_timing_reproduces_gauss_seidel(case):
 
 def test_input_timing_is_refused_outside_0_and_1():
     with pytest.raises(Exception):
-        closed_loop(stop=0.1, step=0.004, mode=2, controller_values={"input_timing": 2})
+        closed_loop(stop=0.1, step=H, mode=2, controller_values={"input_timing": 2})

@@ -13,11 +13,20 @@ import pytest
 from cosim import friction_step as FS
 from cosim import metrics as M
 from cosim import study as S
+from cosim.fmu import DEFAULT_STEP
 from cosim.loop import CONTROLLER_FMU, CONTROLLER_OUTPUTS, PLANT_FMU, PLANT_OUTPUTS, ROOT
 from cosim.study import SettingError, parse_mode, read_traces_csv, resolve_settings
 
 COLUMNS = ["time"] + [f"plant.{n}" for n in PLANT_OUTPUTS] + [f"ctrl.{n}" for n in CONTROLLER_OUTPUTS]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+# The declared communication step (the controller's sample period), the grid of closed_loop's
+# time column that the synthetic traces below imitate.
+H = DEFAULT_STEP
+
+
+def samples(stop: float) -> int:
+    """The samples of a run from 0 to `stop` on the declared grid, both ends included."""
+    return round(stop / H) + 1
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -36,15 +45,15 @@ def cosim(*args, timeout=120):
 
 def test_run_writes_csv_of_all_traces(tmp_path):
     out = tmp_path / "sub" / "run.csv"
-    p = cosim("run", "--mode", "SOB", "--case", "2", "--stop", 1, "--step", 0.004,
+    p = cosim("run", "--mode", "SOB", "--case", "2", "--stop", 1, "--step", H,
               "--set", "beta=50", "--set", "plant.T_load=0.001", "--set", "ctrl.J=0.25", "--out", out)
     assert p.returncode == 0, p.stderr
     with open(out, newline="") as f:
         header = next(csv.reader(f))
     assert header == COLUMNS
     tr = read_traces_csv(out)
-    assert len(tr["time"]) == 251
-    np.testing.assert_allclose(tr["time"], np.arange(251) * 0.004, rtol=0, atol=1e-12)
+    assert len(tr["time"]) == samples(1.0)
+    np.testing.assert_allclose(tr["time"], np.arange(samples(1.0)) * H, rtol=0, atol=1e-12)
     for name in COLUMNS:
         assert np.all(np.isfinite(tr[name])), name
     assert np.max(np.abs(tr["plant.q"])) > 1e-3, "the shaft did not follow the reference"
@@ -100,8 +109,8 @@ def test_parse_mode():
 # ---- metrics on synthetic traces ----------------------------------------------------------
 
 def test_rms_of_a_sine_is_amplitude_over_sqrt2():
-    A, h = 0.37, 0.004
-    t = np.arange(0.0, 40.0, h)  # two whole periods of 20 s, end point excluded
+    A = 0.37
+    t = np.arange(samples(40.0) - 1) * H  # two whole periods of 20 s, end point excluded
     x = A * np.sin(2 * np.pi * 0.05 * t)
     assert M.rms(x) == pytest.approx(A / np.sqrt(2), rel=1e-12)
     assert M.peak(x) == pytest.approx(A, rel=1e-12)  # the crest at t = 5 s is a sample
@@ -111,12 +120,12 @@ def test_rms_of_a_sine_is_amplitude_over_sqrt2():
 
 
 def test_last_period_selects_the_last_20_s():
-    t = np.arange(10001) * 0.004  # 0 .. 40 s, as closed_loop's time column
+    t = np.arange(samples(40.0)) * H  # 0 .. 40 s, as closed_loop's time column
     late = M.last_period(t, 20.0)
-    assert late.sum() == 5001
+    assert late.sum() == samples(20.0)
     assert t[late][0] == pytest.approx(20.0) and t[late][-1] == pytest.approx(40.0)
     # A run shorter than one period: everything.
-    assert M.last_period(t[:501], 20.0).all()
+    assert M.last_period(t[:samples(2.0)], 20.0).all()
     # On a sine with the error only in the first period, the last-period RMS sees none of it.
     e = np.where(t < 20.0 - 1e-9, 1e-3 * np.sin(2 * np.pi * 0.05 * t), 0.0)
     assert M.rms(e[late]) == 0.0 and M.rms(e) > 0
@@ -132,21 +141,21 @@ def test_peak_du_finds_the_largest_step():
 
 
 def test_run_metrics_on_a_synthetic_run():
-    t = np.arange(10001) * 0.004
+    t = np.arange(samples(40.0)) * H
     e = 2e-4 * np.sin(2 * np.pi * 0.05 * t) * (t >= 20.0 - 1e-9) + 1e-3 * np.sin(2 * np.pi * 0.05 * t) * (t < 20 - 1e-9)
     u = np.where(t >= 10.0, 0.3, -0.1)
     z = 1e-3 * np.ones_like(t)
     m = M.run_metrics({"time": t, "ctrl.e": e, "ctrl.u": u, "plant.z": z, "ctrl.z_hat": z - 5e-6})
     assert m["peak_e"] == pytest.approx(1e-3, rel=1e-9)
     assert m["peak_e_last"] == pytest.approx(2e-4, rel=1e-9)
-    assert m["rms_e_last"] == pytest.approx(2e-4 / np.sqrt(2), rel=1e-3)  # 5001 samples incl. both ends
+    assert m["rms_e_last"] == pytest.approx(2e-4 / np.sqrt(2), rel=1e-3)  # samples(20.0) incl. both ends
     assert m["rms_z_err"] == pytest.approx(5e-6, rel=1e-9)
     assert m["peak_u"] == 0.3 and m["peak_du"] == pytest.approx(0.4)
     assert m["rms_u"] == pytest.approx(np.sqrt(np.mean(u ** 2)))
 
 
 def test_run_metrics_use_the_true_error_when_q_d_and_q_are_there():
-    t = np.arange(2001) * 0.004
+    t = np.arange(samples(8.0)) * H
     q_d = 0.2 * np.sin(2 * np.pi * 0.05 * t)
     q = q_d - 1e-5
     stale = np.full_like(t, 7.0)  # a ctrl.e that is not q_d - q (predicted, or read too early)
@@ -159,7 +168,7 @@ def test_run_metrics_use_the_true_error_when_q_d_and_q_are_there():
 
 
 def test_peak_du_after_leaves_out_the_start_and_windows():
-    t = np.arange(1001) * 0.004  # 0 .. 4 s
+    t = np.arange(samples(4.0)) * H  # 0 .. 4 s
     u = np.where(t > 0.5, 1.0, 0.0) + np.where(t > 2.0, 0.01, 0.0) + np.where(t > 3.0, 0.2, 0.0)
     assert M.peak_du_after(t, u) == pytest.approx(0.2)
     assert M.peak_du_after(t, u, 1.0, 3.0) == pytest.approx(0.01)
@@ -168,7 +177,7 @@ def test_peak_du_after_leaves_out_the_start_and_windows():
 
 
 def test_recovery_time_against_a_settled_reference():
-    t = np.arange(10001) * 0.004
+    t = np.arange(samples(40.0)) * H
     settled = 1e-6 * (1 + np.abs(np.sin(2 * np.pi * 0.05 * t)))
     # 100x the settled error at the step (t = 20 s), decaying with 0.5 s: within 2x after 0.5*ln(99) s,
     # give or take the half-second moving window.

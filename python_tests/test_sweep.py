@@ -21,6 +21,7 @@ pytest.importorskip("pyarrow", reason="the sweep needs the 'sweep' extra: dask, 
 
 from cosim import spec as SP  # noqa: E402
 from cosim import sweep as SW  # noqa: E402
+from cosim.fmu import DEFAULT_STEP  # noqa: E402
 from cosim.loop import CONTROLLER_FMU, PLANT_FMU, ROOT, closed_loop  # noqa: E402
 from cosim.metrics import tracking_error  # noqa: E402
 from cosim.sweep_native import binary as native_binary  # noqa: E402
@@ -167,12 +168,12 @@ def test_a_reused_pair_runs_bit_for_bit_the_closed_loop_of_fresh_instances():
 def test_a_failed_run_is_recorded_with_the_fmus_message_and_the_next_run_is_fine():
     jobs = [{"draw": 0, "mode": 1, "plant": {"T_c": 0.5}, "ctrl": {}, "steps": []},            # T_c > T_s
             {"draw": 1, "mode": 1, "plant": {}, "ctrl": {"sample_period": -1.0}, "steps": []},  # refused
-            {"draw": 2, "mode": 1, "plant": {}, "ctrl": {"sample_period": 0.004}, "steps": []}]
+            {"draw": 2, "mode": 1, "plant": {}, "ctrl": {"sample_period": DEFAULT_STEP}, "steps": []}]
     rows = run_batch(FMUS, jobs, stop=1.0)
     assert [r["status"] for r in rows] == ["failed", "failed", "ok"]
     assert "T_c" in rows[0]["message"] and "sample_period" in rows[1]["message"]
     assert np.isnan(rows[0]["rms_e"]) and rows[2]["rms_e"] < 1e-5
-    ref = closed_loop(stop=1.0, step=0.004, mode=1, position_output="q_meas")
+    ref = closed_loop(stop=1.0, step=DEFAULT_STEP, mode=1, position_output="q_meas")
     assert rows[2]["rms_e"] == np.sqrt(np.mean(np.square(tracking_error(ref))))
 
 

@@ -151,12 +151,14 @@ fn beta_window(mode: i32, sample_period: f64, kind: Loop, betas: &[f64]) -> Opti
 }
 
 #[test]
-fn beta_window_at_4_ms_is_that_of_the_undelayed_loop() {
+fn beta_window_at_the_declared_sample_period_is_that_of_the_undelayed_loop() {
+    // The declared sample period (the paper's 4 ms).
+    let h = ControllerParams::default().sample_period;
     let betas = [20.0, 25.0, 30.0, 35.0, 60.0, 120.0, 130.0];
     for mode in [1, 2] {
-        let delayed = beta_window(mode, 0.004, Loop::Predicted, &betas);
-        let undelayed = beta_window(mode, 0.004, Loop::Undelayed, &betas);
-        println!("mode {mode}, 4 ms: delayed {delayed:?}, undelayed {undelayed:?}");
+        let delayed = beta_window(mode, h, Loop::Predicted, &betas);
+        let undelayed = beta_window(mode, h, Loop::Undelayed, &betas);
+        println!("mode {mode}, {} ms: delayed {delayed:?}, undelayed {undelayed:?}", h * 1e3);
         let (low, high) = delayed.expect("a window");
         assert!(low <= 35.0 && high >= 120.0, "mode {mode}: {delayed:?}");
     }
