@@ -9,6 +9,12 @@ parameter. Code elsewhere reads them from the declaration (Rust: `BallScrew::pap
 `ControllerParams::default()`, `plant::cases`; Python: the modelDescription). The files in
 ALLOWED hold independent references (the paper's numbers written down again on purpose, to check
 the declaration against); each says why.
+
+The default communication step (the controller's declared sample period, one significant digit)
+has its own search, in the tests and benchmarks only: a test reads it from the declaration
+(Rust: `<model>::INFO.default_experiment.step_size` or `ControllerParams::default()`; Python:
+`cosim.fmu.DEFAULT_STEP` or the `sample_period` start). STEP_ALLOWED counts, per file, the
+literals that mean something else or check the declaration; each says why.
 """
 import re
 import xml.etree.ElementTree as ET
@@ -44,6 +50,40 @@ ALLOWED = {
     "src/control/friction_map.rs": ("tests", "a map over the paper's node range and T_s, by hand"),
     "src/control/closed_loop_tests.rs": ("all", "expected errors and the first sample's z_hat by hand"),
 }
+
+
+# Where the tests and benchmarks look for the default step written as a number.
+STEP_SCANNED = ["tests", "benches", "python_tests"]
+# file -> (how many times the step's value stands there, why it may). A count, not the whole file:
+# a new literal in a listed file fails as well.
+STEP_ALLOWED = {
+    "python_tests/test_model_description.py": (3, "the interface contract as docs/interface.md states it "
+                                               "(DefaultExperiment, sample_period start), checked against the XML"),
+    "python_tests/test_fmi3.py": (1, "the FMI 3.0 description's DefaultExperiment against the contract's figures"),
+    "python_tests/lugre_reference.py": (1, "the independent Python LuGre simulator's own profile grid"),
+    "python_tests/identify_logs.py": (2, "the synthetic logs' own sample period and their velocity filter's "
+                                      "time constant, independent of the FMUs"),
+    "python_tests/test_identify.py": (6, "synthetic logs at their own period, written out so that the fit is "
+                                      "checked against known values"),
+    "python_tests/hostile/fmi.py": (1, "the fallback step of a description without a DefaultExperiment"),
+    "tests/dopri5.rs": (3, "the integrator's own tests at an arbitrary call length"),
+    "tests/plant_accuracy.rs": (1, "a range of call lengths, 0.1 to 50 ms, that the accuracy must hold over"),
+    "python_tests/test_accuracy.py": (1, "a range of communication steps, 0.1 to 50 ms, that the accuracy must "
+                                      "hold over"),
+    "tests/computation_delay.rs": (1, "the list of periods (2, 4, 8 ms) whose beta windows docs/controller.md "
+                                   "tabulates"),
+}
+
+
+def declared_step() -> float:
+    """The controller's default experiment step, from its generated description."""
+    root = ET.parse(ROOT / "modelDescription" / "FrictionController.xml").getroot()
+    return float(root.find("DefaultExperiment").get("stepSize"))
+
+
+def step_literals(path: Path, pattern: re.Pattern) -> list[str]:
+    return [f"{number}: {line.strip()[:120]}" for number, line in enumerate(sampled_out(path), 1)
+            if pattern.search(line)]
 
 
 def sampled_out(path: Path) -> list[str]:
@@ -171,6 +211,26 @@ def test_the_case2_factor_comes_from_the_declaration():
     found = [h for rel, path in source_files() for h in hits(rel, path, factor_patterns())]
     assert not found, ("the case-2 factor written outside the plant's declaration (read it from there):\n"
                        + "\n".join(found))
+
+
+def test_the_default_step_comes_from_the_declaration():
+    step = declared_step()
+    pattern = number_pattern(step)
+    # The search finds what it looks for (a test that searched for nothing would pass).
+    assert pattern.search(f"closed_loop(stop=1.0, step={step!r})") and pattern.search(f"h = -{step!r}")
+    found, counted = [], {}
+    for top in STEP_SCANNED:
+        for path in sorted((ROOT / top).rglob("*")):
+            rel = path.relative_to(ROOT).as_posix()
+            if path.suffix in SUFFIXES and path.is_file() and "/target/" not in rel:
+                lines = step_literals(path, pattern)
+                counted[rel] = len(lines)
+                if len(lines) != STEP_ALLOWED.get(rel, (0, ""))[0]:
+                    found += [f"{rel}:{line}" for line in lines] or [f"{rel}: none left"]
+    assert not found, (f"the default step {step!r} written as a number in the tests or benchmarks, or "
+                       "STEP_ALLOWED's count out of date (read the step from the declaration, or count the "
+                       "literal in STEP_ALLOWED with the reason it means something else):\n" + "\n".join(found))
+    assert set(STEP_ALLOWED) <= set(counted), set(STEP_ALLOWED) - set(counted)
 
 
 @pytest.mark.parametrize("text,value,matches", [
