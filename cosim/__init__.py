@@ -6,7 +6,7 @@ default, or Jacobi; parameters can be tuned during the run) and returns the trac
 every output. `study.study` runs the paper's simulation study (3 modes x 2 cases for each
 master and computation_delay, and the friction step of `friction_step`) and writes the
 summary tables and figures; `metrics` holds the summary measures. Command line:
-`python -m cosim {run,study,sensing,bench}`.
+`python -m cosim {run,study,sensing,identify,bench,sweep}` (cosim/cli.py).
 """
 
 # The one place the package version is written (pyproject.toml reads it).
