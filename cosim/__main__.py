@@ -1,4 +1,4 @@
-"""`python -m cosim [--fmus DIR] {run,study,sensing,bench}`: see cosim/cli.py.
+"""`python -m cosim [--fmus DIR] {run,study,sensing,identify,bench,sweep}`: see cosim/cli.py.
 
 `--fmus DIR` is taken before the package is imported, because the FMU paths are resolved then
 (cosim.loop.fmu_folder); it is the same as FRICTIONFMU_DIST=DIR."""
