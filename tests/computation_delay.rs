@@ -28,7 +28,8 @@ use common::closed_loop::NONE;
 
 fn simulate(plant: &BallScrew, params: ControllerParams, duration: f64, kind: Loop) -> Run {
     let h = params.sample_period;
-    let mut ctrl = FrictionController::new(params).unwrap();
+    // The predicted loop is the law as the FMU runs it with computation_delay = 1.
+    let mut ctrl = FrictionController::new(ControllerParams { computation_delay: kind == Loop::Predicted, ..params }).unwrap();
     let mut delay = ComputationDelay::new(&ctrl, 0.0, 0.0, 0.0, &NONE);
     run_loop(plant, h, duration, |s| {
         let out = match kind {

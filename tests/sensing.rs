@@ -156,7 +156,8 @@ fn the_computation_delay_works_with_the_observer() {
     for mode in [1, 2] {
         let p = ControllerParams { rfnn_lr_w: 1e3, ..params(mode, 2) };
         let undelayed = run(1, p, 40_000).unwrap();
-        let mut ctrl = FrictionController::new(p).unwrap();
+        // The law as the FMU runs it with computation_delay = 1 (its own rules for the delay).
+        let mut ctrl = FrictionController::new(ControllerParams { computation_delay: true, ..p }).unwrap();
         let mut delay = ComputationDelay::new(&ctrl, 0.0, 0.0, 0.0, &NONE);
         let delayed = simulate(&case(1), p.sample_period, DURATION, |s| {
             let acting = *delay.command();
