@@ -140,7 +140,7 @@ impl Slave {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
         messages::calling(self.who);
         let r = match self.instance()? {
@@ -150,7 +150,7 @@ impl Slave {
         r.map_err(|s| self.failed("get Real", &s))
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), String> {
         messages::calling(self.who);
         let r = match self.instance()? {
@@ -172,7 +172,7 @@ impl Slave {
     /// fmiDoStep(t, h, noSetFMUStatePriorToCurrentPoint = true); FMI 3.0: an FMU that asks for
     /// event handling, ends the simulation or returns early is an error for this master (it
     /// instantiates without event mode or early return).
-    #[inline]
+    #[inline(always)]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         messages::calling(self.who);
         let r = match self.instance()? {
