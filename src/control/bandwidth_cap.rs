@@ -31,8 +31,9 @@ use crate::plant::BallScrew;
 
 /// Largest `a = beta*h/J` of the reaching law: the held-sample pole `1 - a` stays >= 0.
 pub const REACHING_LIMIT: f64 = 1.0;
-/// `REACHING_LIMIT` of a law with the computation delay. Its predictor is exact for the nominal
-/// J only: a plant lighter by a factor rho has the true `a` times 1/rho, and the delayed loop
+/// `REACHING_LIMIT` of a law with the computation delay, once the cap acts (beta*h/J above
+/// `REACHING_LIMIT`; below, the design's gains stay, so the paper's 4 ms loop in a Jacobi master
+/// is the paper's). Its predictor is exact for the nominal J only: a plant lighter by a factor rho has the true `a` times 1/rho, and the delayed loop
 /// leaves its window near a = 1. 0.8 keeps the true a <= 1 down to the sweep's lightest plant
 /// (J - 20 %); measured on the default sweep, chatter with computation_delay 1 of SOB+RFNR
 /// 6 -> 2 %, PID+FF 15 -> 2 %, SMC+DOB 5 -> 1 % (docs/sampling.md).
@@ -64,8 +65,12 @@ pub fn reaching_limit(delayed: bool) -> f64 {
 /// [`reaching_limit`] (1 for a gain of 0).
 #[inline]
 pub fn bandwidth_ratio(gain: f64, inertia: f64, sample_period: f64, delayed: bool) -> f64 {
-    let limit = reaching_limit(delayed) * inertia / sample_period;
-    if gain > limit { limit / gain } else { 1.0 }
+    // The delayed law's own limit takes over only where the cap acts at all (a > REACHING_LIMIT):
+    // below, the gains stay the design's (the paper's 4 ms loop in a Jacobi master).
+    if gain * sample_period <= REACHING_LIMIT * inertia {
+        return 1.0;
+    }
+    reaching_limit(delayed) * inertia / sample_period / gain
 }
 
 /// The gains the sampled law uses, from the parameters as given.
@@ -187,6 +192,39 @@ mod tests {
         }
         let off = EffectiveGains::new(false, &BallScrew::paper(), 0.01, 60.0, 2000.0, rates(), Some(50.0), false);
         assert_eq!((off.beta, off.eta), (60.0, 2000.0));
+    }
+
+    #[test]
+    fn the_delayed_law_is_capped_lower_once_the_cap_acts() {
+        let p = BallScrew::paper();
+        // At the paper's 4 ms (a = 0.98) the delayed law keeps the paper's gains.
+        let at_4 = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), None, true);
+        assert_eq!((at_4.beta, at_4.ratio), (60.0, 1.0));
+        for h in [0.005, 0.008, 0.01] {
+            let delayed = EffectiveGains::new(true, &p, h, 60.0, 2000.0, rates(), None, true);
+            let undelayed = EffectiveGains::new(true, &p, h, 60.0, 2000.0, rates(), None, false);
+            let a = |g: &EffectiveGains| g.beta * h / p.inertia;
+            assert!((a(&delayed) - DELAYED_REACHING_LIMIT).abs() < 1e-12, "h {h}: {}", a(&delayed));
+            assert!((a(&undelayed) - REACHING_LIMIT).abs() < 1e-12, "h {h}: {}", a(&undelayed));
+        }
+        let pid = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
+        assert!((pid_gains(true, &p, 0.01, pid, true).kd * 0.01 / p.inertia - DELAYED_REACHING_LIMIT).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_rfnn_inputs_scale_with_1_over_r_and_the_observer() {
+        let p = BallScrew::paper();
+        let at_4 = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), None, false);
+        assert_eq!(at_4.rfnn_input_scale, 1.0);
+        let at_10 = EffectiveGains::new(true, &p, 0.01, 60.0, 2000.0, rates(), None, false);
+        assert!((at_10.rfnn_input_scale * at_10.ratio - 1.0).abs() < 1e-12);
+        let observed = EffectiveGains::new(true, &p, 0.004, 60.0, 2000.0, rates(), Some(50.0), false);
+        assert_eq!(observed.rfnn_input_scale, OBSERVED_RFNN_INPUT_FACTOR);
+        let off = EffectiveGains::new(false, &p, 0.01, 60.0, 2000.0, rates(), Some(50.0), false);
+        assert_eq!(off.rfnn_input_scale, 1.0);
+        // The observer's cross-term limit: 0.5/h instead of 0.8/h.
+        let ratio = coupling_limit_squared(true, &p, 0.008, true) / coupling_limit_squared(true, &p, 0.008, false);
+        assert!((ratio - (OBSERVED_COUPLING_LIMIT / COUPLING_LIMIT).powi(2)).abs() < 1e-12);
     }
 
     #[test]
