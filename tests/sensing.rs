@@ -174,15 +174,15 @@ fn the_computation_delay_works_with_the_observer() {
 
 /// Issue 18's sensing accuracy targets, with the controller told the encoder (q_encoder_counts,
 /// the middle of the count) and its velocity observer (velocity_source = 2): RMS e <= 1.15x
-/// pi/counts at 40,000 counts for SOB and SOB+map in case 1 and SOB+RFNR in cases 1 and 2,
+/// pi/counts at 40,000 counts for SOB in case 1 and SOB+map and SOB+RFNR in cases 1 and 2,
 /// and <= 3x at 1,000,000 counts for SOB+RFNR in case 1. Not met, and so not asserted: the
-/// issue's "no chatter" (max du <= 0.05 N.m) at 40,000 counts, SOB+map in case 2 (its map
-/// adapts through the observer's lag) and SOB+RFNR in case 2 at 1,000,000 counts (4e-5 rad,
-/// the velocity observer's model error with doubled friction; docs/sensing.md).
+/// issue's "no chatter" (max du <= 0.05 N.m) at 40,000 counts (about 0.4 N.m) and SOB+RFNR in
+/// case 2 at 1,000,000 counts (2.2e-5 rad, 7x, the velocity observer's model error with doubled
+/// friction; docs/sensing.md).
 #[test]
 fn told_encoder_meets_the_issue_18_targets() {
     let told = |mode: i32, counts: u32| ControllerParams { q_encoder_counts: counts as i32, ..params(mode, 2) };
-    for (c, mode, counts, factor) in [(1, 1, 40_000, 1.15), (1, 5, 40_000, 1.15), (1, 2, 40_000, 1.15), (2, 2, 40_000, 1.15), (1, 2, 1_000_000, 3.0)] {
+    for (c, mode, counts, factor) in [(1, 1, 40_000, 1.15), (1, 5, 40_000, 1.15), (2, 5, 40_000, 1.15), (1, 2, 40_000, 1.15), (2, 2, 40_000, 1.15), (1, 2, 1_000_000, 3.0)] {
         let raw = run(c, params(mode, 2), counts).unwrap();
         let centred = run(c, told(mode, counts), counts).unwrap();
         let f = floor(counts);
