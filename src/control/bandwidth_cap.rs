@@ -50,6 +50,11 @@ pub const OBSERVED_COUPLING_LIMIT: f64 = 0.5;
 /// than the estimate's lag and noise, and its output's slope in edot (a velocity feedback gain on
 /// top of beta) stays small (docs/sampling.md).
 pub const OBSERVED_RFNN_INPUT_FACTOR: f64 = 10.0;
+/// Largest change of u (N.m) one encoder count may make through the PID's kp (mode 4, with
+/// `q_encoder_counts` told). At 40,000 counts the default kp of 5682 N.m/rad makes 0.89 N.m a
+/// count, and the PID hunted between counts: the default sweep's PID+FF chattered in 8.6 % of
+/// the draws, 0 % with this limit (2.2 % with 0.5, 0 % with 0.15; docs/sampling.md).
+pub const PID_COUNT_TORQUE_LIMIT: f64 = 0.3;
 /// Largest ratio of the U_hat loop's frequency `sqrt(eta/J)` to the velocity observer's
 /// bandwidth (velocity_source = 2): the adaptation must not outrun the velocity it is fed.
 pub const ADAPTATION_LIMIT: f64 = 0.9;
@@ -131,9 +136,18 @@ impl EffectiveGains {
     }
 }
 
-/// PID gains of mode 4 with their own ratio (from kd, its bandwidth-like gain): kd*r, kp*r^2, ki*r^3.
-pub fn pid_gains(enabled: bool, nominal: &BallScrew, sample_period: f64, gains: PidGains, delayed: bool) -> PidGains {
-    let r = if enabled { bandwidth_ratio(gains.kd, nominal.inertia, sample_period, delayed) } else { 1.0 };
+/// PID gains of mode 4 with their own ratio (from kd, its bandwidth-like gain): kd*r, kp*r^2,
+/// ki*r^3. With a told encoder of `encoder_counts` (> 0) the ratio is lowered further until one
+/// count moves u by at most `PID_COUNT_TORQUE_LIMIT` through kp.
+pub fn pid_gains(enabled: bool, nominal: &BallScrew, sample_period: f64, gains: PidGains, delayed: bool, encoder_counts: i32) -> PidGains {
+    let mut r = if enabled { bandwidth_ratio(gains.kd, nominal.inertia, sample_period, delayed) } else { 1.0 };
+    if enabled && encoder_counts > 0 {
+        let count = core::f64::consts::TAU / f64::from(encoder_counts);
+        let per_count = gains.kp * r * r * count;
+        if per_count > PID_COUNT_TORQUE_LIMIT {
+            r *= (PID_COUNT_TORQUE_LIMIT / per_count).sqrt();
+        }
+    }
     PidGains { kp: gains.kp * r * r, ki: gains.ki * r * r * r, kd: gains.kd * r }
 }
 
@@ -177,7 +191,7 @@ mod tests {
         assert_eq!((g.beta, g.eta, g.ratio), (60.0, 2000.0, 1.0));
         assert_eq!(dob_bandwidth(true, 0.004, 200.0), 200.0);
         let pid = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
-        assert_eq!(pid_gains(true, &BallScrew::paper(), 0.004, pid, false), pid);
+        assert_eq!(pid_gains(true, &BallScrew::paper(), 0.004, pid, false, 0), pid);
     }
 
     #[test]
@@ -208,7 +222,16 @@ mod tests {
             assert!((a(&undelayed) - REACHING_LIMIT).abs() < 1e-12, "h {h}: {}", a(&undelayed));
         }
         let pid = PidGains { kp: 5682.0, ki: 1.662e5, kd: 60.0 };
-        assert!((pid_gains(true, &p, 0.01, pid, true).kd * 0.01 / p.inertia - DELAYED_REACHING_LIMIT).abs() < 1e-12);
+        assert!((pid_gains(true, &p, 0.01, pid, true, 0).kd * 0.01 / p.inertia - DELAYED_REACHING_LIMIT).abs() < 1e-12);
+        // A told 40,000-count encoder: one count moves u by PID_COUNT_TORQUE_LIMIT through kp,
+        // with ki and kd following as powers of the same ratio; a fine encoder changes nothing.
+        let coarse = pid_gains(true, &p, 0.004, pid, false, 40_000);
+        let count = std::f64::consts::TAU / 40_000.0;
+        assert!((coarse.kp * count - PID_COUNT_TORQUE_LIMIT).abs() < 1e-12, "{}", coarse.kp * count);
+        let r = coarse.kd / pid.kd;
+        assert!((coarse.kp - pid.kp * r * r).abs() < 1e-9 && (coarse.ki - pid.ki * r * r * r).abs() < 1e-6);
+        assert_eq!(pid_gains(true, &p, 0.004, pid, false, 10_000_000), pid);
+        assert_eq!(pid_gains(false, &p, 0.004, pid, false, 40_000), pid);
     }
 
     #[test]

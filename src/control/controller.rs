@@ -321,7 +321,7 @@ impl FrictionController {
             mode: Mode::try_from(params.mode)?,
             reference: ReferenceSource::try_from(params.reference)?,
             gains: SlidingModeGains { c1: params.c1, c2: params.c2, beta: effective.beta },
-            pid_gains: bandwidth_cap::pid_gains(cap, &params.nominal, h, params.pid, params.computation_delay),
+            pid_gains: bandwidth_cap::pid_gains(cap, &params.nominal, h, params.pid, params.computation_delay, params.q_encoder_counts),
             surface: SlidingSurface::new(params.c1, params.c2),
             observer: FrictionStateObserver::new(
                 &params.nominal,
