@@ -24,6 +24,13 @@
 //!
 //! At the paper's 4 ms with its defaults r = 1 and kappa >= 0.996 everywhere on the reference
 //! (w_c*h <= 0.80): the paper's loop is unchanged there.
+//!
+//! Four more rules came from the default Monte Carlo sweep (docs/sampling.md, "The rules with
+//! the velocity observer and the computation delay"): the RFNN's input scales are divided by r
+//! (times `OBSERVED_RFNN_INPUT_FACTOR` with the velocity observer), the cross term's limit is
+//! `OBSERVED_COUPLING_LIMIT` with the velocity observer, the delayed law's reaching limit is
+//! `DELAYED_REACHING_LIMIT` where the cap acts, and the PID's torque per told encoder count is
+//! at most `PID_COUNT_TORQUE_LIMIT`.
 
 use super::pid::PidGains;
 use super::rfnn::LearningRates;
@@ -33,10 +40,11 @@ use crate::plant::BallScrew;
 pub const REACHING_LIMIT: f64 = 1.0;
 /// `REACHING_LIMIT` of a law with the computation delay, once the cap acts (beta*h/J above
 /// `REACHING_LIMIT`; below, the design's gains stay, so the paper's 4 ms loop in a Jacobi master
-/// is the paper's). Its predictor is exact for the nominal J only: a plant lighter by a factor rho has the true `a` times 1/rho, and the delayed loop
-/// leaves its window near a = 1. 0.8 keeps the true a <= 1 down to the sweep's lightest plant
-/// (J - 20 %); measured on the default sweep, chatter with computation_delay 1 of SOB+RFNR
-/// 6 -> 2 %, PID+FF 15 -> 2 %, SMC+DOB 5 -> 1 % (docs/sampling.md).
+/// is the paper's). Its predictor is exact for the nominal J only: on a plant lighter by a
+/// factor rho the true `a` is the nominal one over rho, and the delayed loop leaves its window
+/// near a = 1. 0.8 keeps the true a <= 1 down to the sweep's lightest plant (J - 20 %). Measured
+/// on the default sweep, chatter with computation_delay 1 of SOB+RFNR 6 -> 2 %, SMC+DOB
+/// 5 -> 1 %; it costs SOB+RFNR's RMS e with the delay 25-55 % at 8-10 ms (docs/sampling.md).
 pub const DELAYED_REACHING_LIMIT: f64 = 0.8;
 /// Largest `w_c*h` of the observer's Phi*s coupling kept at full weight (docs/sampling.md).
 pub const COUPLING_LIMIT: f64 = 0.8;
@@ -66,8 +74,9 @@ pub fn reaching_limit(delayed: bool) -> f64 {
     if delayed { DELAYED_REACHING_LIMIT } else { REACHING_LIMIT }
 }
 
-/// `min(1, limit*J/(gain*h))`: the factor that caps `gain/J` at `limit/h`, `limit` from
-/// [`reaching_limit`] (1 for a gain of 0).
+/// The factor r that caps `gain/J`: 1 while `gain*h/J <= REACHING_LIMIT`, else
+/// `limit*J/(gain*h)` with `limit` from [`reaching_limit`] (so the delayed law's a steps from
+/// REACHING_LIMIT down to DELAYED_REACHING_LIMIT where the cap starts to act).
 #[inline]
 pub fn bandwidth_ratio(gain: f64, inertia: f64, sample_period: f64, delayed: bool) -> f64 {
     // The delayed law's own limit takes over only where the cap acts at all (a > REACHING_LIMIT):
