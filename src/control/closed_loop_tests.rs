@@ -535,3 +535,20 @@ fn retune_changes_gains_keeps_states_and_refuses_the_rest() {
         assert!((next.u_hat - committed.u_hat - 0.004 * 100.0 * committed.s).abs() < 1e-12);
     }
 }
+
+#[test]
+fn phi_is_taken_at_the_reference_velocity_only_with_the_observer_and_the_delay() {
+    let nominal = BallScrew::paper();
+    let t = 3.0;
+    let qdot_d = paper_reference(t).velocity;
+    for (velocity_source, computation_delay, at_reference) in [(2, true, true), (2, false, false), (0, true, false), (0, false, false)] {
+        let params = ControllerParams { velocity_source, computation_delay, ..with_mode(1) };
+        let ctrl = FrictionController::new(params).unwrap();
+        // At rest at t = 3 s: the law's velocity is 0 (the qdot input, or the observer before
+        // its first sample), the reference's is not.
+        let out = ctrl.control(t, 0.0, 0.0, &ReferenceSample::default());
+        let expected = nominal.friction.phi(if at_reference { qdot_d } else { 0.0 });
+        assert_eq!(out.phi, expected, "velocity_source {velocity_source}, delay {computation_delay}");
+        assert_ne!(nominal.friction.phi(qdot_d), nominal.friction.phi(0.0));
+    }
+}
