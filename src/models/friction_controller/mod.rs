@@ -517,23 +517,26 @@ mod tests {
         }
     }
 
-    /// The same when the sample that fails is not the step's first: the velocity observer takes
-    /// a jump of q of about 1e151 rad, and w overflows one sample later. Which jump does that
-    /// depends on the observer (its residual model differs with the delay), so the first of a
-    /// range of jumps that fails at the second sample is taken; one must.
+    /// The same when the sample that fails is not the step's first: a jump of q of about 1e151
+    /// rad, and the observer's w overflows one sample later. Which jump does that depends on the
+    /// law (the velocity observer's residual model, the delay's rules), so the first of a range
+    /// of jumps that fails at the second sample is taken; one must. With the delay no finite jump
+    /// of q makes a later sample fail any more (with the observer Phi is then taken at the
+    /// reference velocity, docs/sampling.md; with the qdot input the jump fails at once), so this
+    /// is the undelayed law; `a_failed_step_changes_nothing` covers the delay.
     #[test]
     fn a_step_failing_at_its_second_sample_changes_nothing() {
-        for computation_delay in [0.0, 1.0] {
-            let second = (0..400).map(|i| 1e150 * 1.02f64.powi(i)).find(|&jump| {
-                let (mut model, mut values) = running(computation_delay, 2.0);
+        for (computation_delay, velocity_source) in [(0.0, 2.0)] {
+            let second = (0..3000).map(|i| 1e140 * 1.02f64.powi(i)).find(|&jump| {
+                let (mut model, mut values) = running(computation_delay, velocity_source);
                 values[Var::q.index()] = jump;
                 model.do_step(&values, 10.0 * H, 5.0 * H, &mut Quiet).is_err_and(|e| {
                     e.message.contains("observer state w became non-finite at t = 0.044 ")
                 })
             });
             let jump = second.expect("a jump of q that fails at the step's second sample");
-            let (mut model, mut values) = running(computation_delay, 2.0);
-            let (mut twin, _) = running(computation_delay, 2.0);
+            let (mut model, mut values) = running(computation_delay, velocity_source);
+            let (mut twin, _) = running(computation_delay, velocity_source);
             values[Var::q.index()] = 1e-3;
             let mut bad = values.clone();
             bad[Var::q.index()] = jump;
