@@ -25,12 +25,13 @@
 //! At the paper's 4 ms with its defaults r = 1 and kappa >= 0.996 everywhere on the reference
 //! (w_c*h <= 0.80): the paper's loop is unchanged there.
 //!
-//! Four more rules came from the default Monte Carlo sweep (docs/sampling.md, "The rules with
+//! Five more rules came from the default Monte Carlo sweep (docs/sampling.md, "The rules with
 //! the velocity observer and the computation delay"): the RFNN's input scales are divided by r
 //! (times `OBSERVED_RFNN_INPUT_FACTOR` with the velocity observer), the cross term's limit is
 //! `OBSERVED_COUPLING_LIMIT` with the velocity observer, the delayed law's reaching limit is
-//! `DELAYED_REACHING_LIMIT` where the cap acts, and the PID's torque per told encoder count is
-//! at most `PID_COUNT_TORQUE_LIMIT`.
+//! `DELAYED_REACHING_LIMIT` where the cap acts, the PID's torque per told encoder count is at
+//! most `PID_COUNT_TORQUE_LIMIT`, and with the velocity observer and the delay Phi is taken at
+//! the reference velocity ([`phi_at_reference`]).
 
 use super::pid::PidGains;
 use super::rfnn::LearningRates;
@@ -158,6 +159,19 @@ pub fn pid_gains(enabled: bool, nominal: &BallScrew, sample_period: f64, gains: 
         }
     }
     PidGains { kp: gains.kp * r * r, ki: gains.ki * r * r * r, kd: gains.kd * r }
+}
+
+/// Whether Phi (eq. 7) is evaluated at the reference velocity qdot_d instead of the law's
+/// velocity. `T_z_hat = Phi(qdot)*z_hat` is a function of the velocity with the slope
+/// `Phi'(qdot)*z_hat`, about -3700*z_hat N.m.s/rad at 0.015 rad/s: a velocity feedback that
+/// grows with z_hat. On a plant with 2-3x the nominal friction z_hat is 8-9 mrad and the slope
+/// -30 N.m.s/rad, and with the velocity observer and the computation delay it drove a period-2
+/// oscillation of u (traced on the default sweep; docs/sampling.md). At qdot_d it feeds nothing
+/// back. Measured on the default sweep: SOB's chatter with the observer and the delay 22 -> 0 %,
+/// SOB+RFNR's success there 89 -> 86 %. With the exact velocity it is worse (SOB+RFNR chatters in
+/// half the delayed draws), so it is kept to that case.
+pub fn phi_at_reference(enabled: bool, delayed: bool, observed_velocity: bool) -> bool {
+    enabled && delayed && observed_velocity
 }
 
 /// The disturbance observer's filter bandwidth of mode 3, capped at `COUPLING_LIMIT/h`

@@ -285,22 +285,10 @@ pub struct FrictionController {
     /// Added to the q input: half a count with `q_encoder_counts`, else 0.
     position_offset: f64,
     /// Phi of eqs. 11 and 38 at the reference velocity instead of the law's velocity: with the
-    /// velocity observer and the computation delay ([`phi_at_reference`]).
+    /// velocity observer and the computation delay ([`bandwidth_cap::phi_at_reference`]).
     phi_at_reference: bool,
 }
 
-/// Whether Phi (eq. 7) is evaluated at the reference velocity qdot_d instead of the law's
-/// velocity. `T_z_hat = Phi(qdot)*z_hat` is a function of the velocity with the slope
-/// `Phi'(qdot)*z_hat`, about -3700*z_hat N.m.s/rad at 0.015 rad/s: a velocity feedback that
-/// grows with z_hat. On a plant with 2-3x the nominal friction z_hat is 8-9 mrad and the slope
-/// -30 N.m.s/rad, and with the velocity observer and the computation delay it drove a period-2
-/// oscillation of u (traced on the default sweep; docs/sampling.md). At qdot_d it feeds nothing
-/// back. Measured on the default sweep: SOB's chatter with the observer and the delay 22 -> 0 %,
-/// SOB+RFNR's success there 89 -> 86 %. With the exact velocity it is worse (SOB+RFNR chatters in
-/// half the delayed draws), so it is kept to that case.
-pub fn phi_at_reference(params: &ControllerParams) -> bool {
-    params.bandwidth_cap && params.computation_delay && params.velocity_source == VelocitySource::Observer as i32
-}
 
 impl Evaluation {
     pub fn output(&self) -> &ControlOutput {
@@ -369,7 +357,7 @@ impl FrictionController {
                 !params.computation_delay,
             ),
             position_offset: count_centre_offset(params.q_encoder_counts),
-            phi_at_reference: phi_at_reference(&params),
+            phi_at_reference: bandwidth_cap::phi_at_reference(cap, params.computation_delay, params.observed_velocity_bandwidth().is_some()),
         })
     }
 

@@ -60,7 +60,7 @@
 
 use super::rigid_shaft::RigidShaft;
 use crate::plant::BallScrew;
-use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix4, RowSVector, SMatrix, SVector};
 
 /// Default of `velocity_observer_bandwidth` (rad/s); see the module documentation.
 pub const DEFAULT_VELOCITY_OBSERVER_BANDWIDTH: f64 = 50.0;
@@ -90,6 +90,26 @@ impl TryFrom<i32> for VelocitySource {
     }
 }
 
+/// L of the current estimator for `x_k+1 = A*x_k + ...`, `y_k = x_k[0]`, with every pole of the
+/// error dynamics `A - L*C*A` at `pole` (Ackermann's formula:
+/// `L = alpha(A) * [C*A; ...; C*A^N]^-1 * e_N`, `alpha(A) = (A - pole*I)^N`).
+fn current_estimator_gain<const N: usize>(a: &SMatrix<f64, N, N>, pole: f64) -> SVector<f64, N> {
+    let mut rows = [RowSVector::<f64, N>::zeros(); N];
+    let mut row = RowSVector::<f64, N>::from_fn(|_, j| if j == 0 { 1.0 } else { 0.0 }) * a;
+    for r in rows.iter_mut() {
+        *r = row;
+        row *= a;
+    }
+    let observability = SMatrix::<f64, N, N>::from_rows(&rows);
+    let shifted = a - SMatrix::<f64, N, N>::identity() * pole;
+    let mut alpha = shifted;
+    for _ in 1..N {
+        alpha *= shifted;
+    }
+    let inverse = observability.try_inverse().expect("the rigid body is observable from its position");
+    alpha * inverse * SVector::<f64, N>::from_fn(|i, _| if i == N - 1 { 1.0 } else { 0.0 })
+}
+
 /// The observer of the module documentation: (q, v, delta, delta_rate) predicted for the next
 /// sample. With the constant residual model delta_rate is 0 and its gain 0.
 #[derive(serde::Serialize, serde::Deserialize, Clone, Copy, Debug, PartialEq)]
@@ -110,41 +130,22 @@ impl VelocityObserver {
             return Self::with_ramp(nominal, sample_period, bandwidth);
         }
         let shaft = RigidShaft::new(nominal, sample_period);
-        let a = Self::transition(&shaft);
-        let c = Vector3::new(1.0, 0.0, 0.0).transpose();
-        let (ca, ca2) = (c * a, c * a * a);
-        let ca3 = ca2 * a;
-        let observability = Matrix3::from_rows(&[ca, ca2, ca3]);
-        let pole = (-bandwidth * sample_period).exp();
-        let shifted = a - Matrix3::identity() * pole;
-        let alpha = shifted * shifted * shifted;
-        let inverse = observability.try_inverse().expect("the rigid body is observable from its position");
-        let gain = alpha * inverse * Vector3::new(0.0, 0.0, 1.0);
+        let gain = current_estimator_gain(&Self::transition(&shaft), (-bandwidth * sample_period).exp());
         VelocityObserver { shaft, gain: [gain[0], gain[1], gain[2], 0.0], prior: None }
     }
 
     /// The observer whose residual is a ramp (delta, delta_rate): over a sample the shaft is
     /// driven by the residual at the sample's midpoint, `delta + delta_rate*h/2`, and
-    /// `delta_k+1 = delta_k + h*delta_rate_k`. Four poles at `exp(-w*h)` (Ackermann, as for
-    /// three).
+    /// `delta_k+1 = delta_k + h*delta_rate_k`. Four poles at `exp(-w*h)`.
     pub fn with_ramp(nominal: &BallScrew, sample_period: f64, bandwidth: f64) -> Self {
         let shaft = RigidShaft::new(nominal, sample_period);
-        let a = Self::ramp_transition(&shaft);
-        let c = Vector4::new(1.0, 0.0, 0.0, 0.0).transpose();
-        let ca = c * a;
-        let ca2 = ca * a;
-        let ca3 = ca2 * a;
-        let ca4 = ca3 * a;
-        let observability = Matrix4::from_rows(&[ca, ca2, ca3, ca4]);
-        let pole = (-bandwidth * sample_period).exp();
-        let shifted = a - Matrix4::identity() * pole;
-        let alpha = shifted * shifted * shifted * shifted;
-        let inverse = observability.try_inverse().expect("the rigid body is observable from its position");
-        let gain = alpha * inverse * Vector4::new(0.0, 0.0, 0.0, 1.0);
+        let gain = current_estimator_gain(&Self::ramp_transition(&shaft), (-bandwidth * sample_period).exp());
         VelocityObserver { shaft, gain: [gain[0], gain[1], gain[2], gain[3]], prior: None }
     }
 
-    /// A of the ramp observer ([`with_ramp`](Self::with_ramp)).
+    /// A of the ramp observer, `x_k+1 = A*x_k + b*(u_k - d_k)`, from the exact solution of
+    /// [`RigidShaft`]: its first three columns are the responses to a unit q, v and residual
+    /// torque, the last one to a unit residual rate (the midpoint residual over the sample).
     fn ramp_transition(shaft: &RigidShaft) -> Matrix4<f64> {
         let h = shaft.sample_period;
         let (q1, v1) = shaft.advance(0.0, 1.0, 0.0, 0.0);
@@ -157,12 +158,9 @@ impl VelocityObserver {
         )
     }
 
-    /// A of `x_k+1 = A*x_k + b*(u_k - d_k)`, from the exact solution of [`RigidShaft`]: its
-    /// columns are the responses to a unit q, v and residual torque.
+    /// A of the constant-residual observer: the ramp observer's without its rate.
     fn transition(shaft: &RigidShaft) -> Matrix3<f64> {
-        let (q1, v1) = shaft.advance(0.0, 1.0, 0.0, 0.0);
-        let (qd, vd) = shaft.advance(0.0, 0.0, 0.0, 1.0);
-        Matrix3::new(1.0, q1, qd, 0.0, v1, vd, 0.0, 0.0, 1.0)
+        Self::ramp_transition(shaft).fixed_view::<3, 3>(0, 0).into_owned()
     }
 
     /// The current-estimator gain L (q, v, delta, delta_rate per rad of innovation).
@@ -197,11 +195,6 @@ impl VelocityObserver {
         let h = self.shaft.sample_period;
         let (q1, v1) = self.shaft.advance(q, v, torque, disturbance + (residual + rate * (h / 2.0)));
         self.prior = Some([q1, v1, residual + rate * h, rate]);
-    }
-
-    /// The predicted (q, v) for the next sample.
-    pub fn prediction(&self) -> Option<(f64, f64)> {
-        self.prior.map(|p| (p[0], p[1]))
     }
 
     pub fn is_finite(&self) -> bool {
@@ -262,6 +255,7 @@ impl VelocityEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Vector3, Vector4};
 
     const H: f64 = 0.004;
 
